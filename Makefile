@@ -1,0 +1,47 @@
+# handeye: `make demo` runs the pipeline on sample_data/, `make test` the tests.
+# Both create .venv and install the pinned environment (constraints.txt) on first use.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+OUT    := out
+SEED   := 0
+
+.PHONY: all venv test demo lint bench sample-data clean
+
+all: test
+
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --disable-pip-version-check -c constraints.txt -e '.[dev]'
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+test: venv
+	$(BIN)/python -m pytest -q -p no:cacheprovider
+
+lint: venv
+	$(BIN)/ruff check handeye_cli tests bench
+	$(BIN)/ruff format --check handeye_cli tests bench
+
+bench: venv
+	$(BIN)/python bench/bench.py
+
+# The demo works on copies in $(OUT)/ and never touches sample_data/.
+demo: venv
+	@mkdir -p $(OUT)
+	$(BIN)/handeye --version
+	$(BIN)/handeye simulate sample_data/e2h_parallel4/scenario.yaml --emit poseset \
+	    -o $(OUT)/e2h_poses.yaml --ground-truth $(OUT)/e2h_truth.yaml --seed $(SEED)
+	$(BIN)/python bench/demo.py sample_data $(OUT)
+
+# Regenerates sample_data/ bit for bit (same seed, pinned environment).
+sample-data: venv
+	$(BIN)/handeye simulate sample_data/e2h_parallel4/scenario.yaml -q --seed $(SEED) \
+	    -o sample_data/e2h_parallel4/session.mcap
+	$(BIN)/handeye simulate sample_data/eih_arm6_stereo/scenario.yaml -q --seed $(SEED) \
+	    -o sample_data/eih_arm6_stereo/session
+
+clean:
+	rm -rf $(OUT) .pytest_cache

@@ -1,0 +1,3 @@
+from handeye_cli.cli.app import main
+
+main()

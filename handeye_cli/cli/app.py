@@ -1,0 +1,54 @@
+"""The `handeye` command: one subcommand per pipeline stage (pipeline.md).
+
+Only typer is imported here; OpenCV, SciPy and mcap are imported inside
+the stage functions, so `handeye --help` starts fast.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from handeye_cli import __version__
+
+app = typer.Typer(
+    name="handeye",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_show_locals=False,
+    rich_markup_mode=None,  # plain help text: readable in pipes, man-page like
+    help=(
+        "Hand-eye calibration for robot vision labs: eye-to-hand and eye-in-hand, 6-DOF arms and "
+        "4-DOF (SCARA, Delta, parallel) robots. Artefacts are YAML or MCAP, chosen by extension; "
+        "'-' is stdin/stdout. Exit codes: 0 ok, 1 the data cannot give an answer, 2 bad input."
+    ),
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        print(f"handeye {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    """Hand-eye calibration toolchain."""
+
+
+def _register() -> None:
+    # each module adds its command to `app`; imports stay cheap (typer, pathlib)
+    from handeye_cli.cli import simulate  # noqa: F401
+
+
+_register()
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

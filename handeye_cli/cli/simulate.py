@@ -1,0 +1,102 @@
+"""`handeye simulate SCENARIO -o OUTPUT`: a recording (or a later stage's input) with ground truth."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from handeye_cli.cli._common import Quiet, Seed, check_output_path, log, stage_errors
+from handeye_cli.cli.app import app
+
+
+class Emit(StrEnum):
+    recording = "recording"
+    detections = "detections"
+    poseset = "poseset"
+
+
+def _sibling(output: Path, suffix: str) -> Path:
+    if output.suffix:
+        return output.with_name(f"{output.stem}.{suffix}.yaml")
+    return output / f"{suffix}.yaml"
+
+
+@app.command(short_help="Simulate a session with ground truth. e.g. handeye simulate sc.yaml -o s.mcap")
+def simulate(
+    scenario: Annotated[
+        Path, typer.Argument(help="Scenario YAML (schemas/scenario.v1.json); '-' for stdin.")
+    ],
+    output: Annotated[
+        Path,
+        typer.Option(
+            "-o",
+            "--output",
+            help="Recording: a .mcap file or a folder (no suffix); for --emit, a .yaml/.mcap.",
+        ),
+    ],
+    emit: Annotated[
+        Emit, typer.Option(help="What to write: a recording with images, or a later stage's input.")
+    ] = (Emit.recording),
+    ground_truth: Annotated[
+        Path | None,
+        typer.Option(
+            help="Where to write the ground truth [default: OUTPUT.ground_truth.yaml, or inside the folder]."
+        ),
+    ] = None,
+    objects: Annotated[
+        Path | None,
+        typer.Option(
+            help="Object observations for `grasp`, when the scenario has objects [default: beside OUTPUT]."
+        ),
+    ] = None,
+    seed: Seed = 0,
+    quiet: Quiet = False,
+) -> None:
+    """Simulate a calibration session from a scenario, deterministic for a given --seed.
+
+    Example: handeye simulate sample_data/e2h_parallel4/scenario.yaml -o session.mcap --seed 0
+    """
+    with stage_errors("simulate"):
+        from handeye_cli.errors import InputError
+        from handeye_cli.io.artefact import make_provenance, read_artefact, write_artefact
+        from handeye_cli.io.recording import write_recording_folder, write_recording_mcap
+        from handeye_cli.stages import simulate as stage
+
+        is_folder = emit is Emit.recording and output.suffix == ""
+        if emit is Emit.recording and not is_folder and output.suffix != ".mcap":
+            raise InputError(f"{output}: a recording is a .mcap file or a folder (no suffix)")
+        to_stdout = str(output) == "-"
+        if to_stdout and ground_truth is None:
+            raise InputError("-o -: the ground truth needs a file of its own; pass --ground-truth")
+        check_output_path(output)
+        doc = read_artefact(scenario, "scenario")
+        gt_path = ground_truth or _sibling(output, "ground_truth")
+        obj_path = objects or (None if to_stdout else _sibling(output, "objects"))
+        argv = ["simulate", scenario.name, "-o", output.name, "--emit", emit.value, "--seed", str(seed)]
+        prov = make_provenance(argv, {"emit": emit.value, "seed": seed}, {scenario.name: scenario})
+        sess = stage.run(doc, source=str(scenario), seed=seed)
+        log(f"simulated {len(sess.session.frames)} frames ({sess.session.scenario.name})", quiet)
+
+        if emit is Emit.recording:
+            manifest = stage.recording_doc(sess, prov, channels=not is_folder)
+            images = stage.render_images(sess)
+            writer = write_recording_folder if is_folder else write_recording_mcap
+            writer(
+                output,
+                manifest=manifest,
+                cameras=manifest["cameras"],
+                images=images,
+                robot_poses=stage.robot_stream(sess),
+            )
+        elif emit is Emit.detections:
+            write_artefact(output, stage.detections_doc(sess, prov))
+        else:
+            write_artefact(output, stage.poseset_doc(sess, prov))
+        write_artefact(gt_path, stage.ground_truth_doc(sess, prov))
+        objects_doc = stage.objects_doc(sess, prov)
+        if objects_doc is not None and obj_path is not None:
+            write_artefact(obj_path, objects_doc)
+        log(f"wrote {output} and {gt_path}", quiet)

@@ -1,0 +1,160 @@
+"""Between artefact dicts and the core's numpy objects (cameras, boards, scenarios).
+
+The one place where on-disk names and units (``_mm``, ``_deg``) meet the
+core's SI values, so the conversion is done once, at the edge.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from handeye_cli.core import se3
+from handeye_cli.core.board import BoardSpec
+from handeye_cli.core.camera import CameraModel
+from handeye_cli.core.simulate import ErrorSpec, RobotSpec, Scenario
+from handeye_cli.errors import InputError
+from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict
+
+#: The transforms each configuration solves for, as artefact keys: (X, Y).
+UNKNOWNS = {
+    Configuration.eye_to_hand: ("base_T_cam", "flange_T_target"),
+    Configuration.eye_in_hand: ("flange_T_cam", "base_T_target"),
+}
+
+
+def camera_from_dict(d: dict) -> CameraModel:
+    """Camera model from an artefact's camera entry."""
+    model = d.get("distortion_model", "none")
+    return CameraModel(
+        camera_id=d["camera_id"],
+        width_px=int(d["width_px"]),
+        height_px=int(d["height_px"]),
+        K=np.asarray(d["K"], dtype=float),
+        dist=np.asarray(d.get("dist", []), dtype=float),
+        distortion_model=model,
+    )
+
+
+def camera_to_dict(cam: CameraModel, *, cam0_T_cam: np.ndarray | None = None, **extra: object) -> dict:
+    """Artefact camera entry; ``extra`` adds optional keys such as ``role`` and ``bit_depth``."""
+    d: dict = {
+        "camera_id": cam.camera_id,
+        "width_px": int(cam.width_px),
+        "height_px": int(cam.height_px),
+        "K": np.asarray(cam.K, dtype=float).tolist(),
+        "distortion_model": cam.distortion_model,
+        "dist": [float(v) for v in cam.dist],
+    }
+    d.update({k: v for k, v in extra.items() if v is not None})
+    if cam0_T_cam is not None:
+        d["cam0_T_cam"] = pose_to_dict(cam0_T_cam)
+    return d
+
+
+def board_from_dict(d: dict) -> BoardSpec:
+    """Board spec from an artefact's ``board`` entry."""
+    return BoardSpec.from_dict(d)
+
+
+def _deg_pair(value: list | None, default: tuple[float, float]) -> tuple[float, float]:
+    if value is None:
+        return default
+    lo, hi = (float(np.deg2rad(v)) for v in value)
+    return (lo, hi)
+
+
+def scenario_from_dict(d: dict, source: str) -> Scenario:
+    """Decode a validated scenario document (``schemas/scenario.v1.json``).
+
+    Raises
+    ------
+    InputError
+        When the truth transforms do not match the configuration, or the
+        cameras are not ``cam0 ... camK`` in order with a ``cam0_T_cam`` each.
+    """
+    cfg = Configuration(d["configuration"])
+    x_key, y_key = UNKNOWNS[cfg]
+    truth = d["truth"]
+    missing = [k for k in (x_key, y_key) if k not in truth]
+    if missing:
+        raise InputError(
+            f"{source}: truth: {cfg.value} needs {x_key} and {y_key}; missing {', '.join(missing)}"
+        )
+    r = d["robot"]
+    dof_default = 15
+    poses = None
+    if "poses" in r:
+        if r["type"] != "arm6":
+            raise InputError(f"{source}: robot.poses: an explicit pose list is for robot type arm6")
+        poses = np.stack([pose_from_dict(p, f"{source}: robot.poses[{i}]") for i, p in enumerate(r["poses"])])
+    cyl = r.get("cylinder", {})
+    robot = RobotSpec(
+        kind=r["type"],
+        n_poses=int(r.get("n_poses", dof_default)) if poses is None else len(poses),
+        flange_z=r.get("flange_z", "down"),
+        cylinder_center_m=np.asarray(cyl.get("center_m", [0.0, 0.0, 0.0]), dtype=float),
+        cylinder_radius_m=float(cyl.get("radius_m", 0.2)),
+        cylinder_height_m=float(cyl.get("height_m", 0.1)),
+        yaw_range_rad=_deg_pair(r.get("yaw_range_deg"), (-np.pi / 3, np.pi / 3)),
+        distance_range_m=tuple(r.get("distance_range_m", (0.35, 0.6))),
+        tilt_max_rad=float(np.deg2rad(r.get("tilt_max_deg", 35.0))),
+        poses=poses,
+        dwell_s=float(r.get("dwell_s", 0.6)),
+        move_s=float(r.get("move_s", 1.0)),
+        pose_rate_hz=float(r.get("pose_rate_hz", 50.0)),
+    )
+    cameras, cam0_T_cams = [], []
+    for k, c in enumerate(d["cameras"]):
+        if c["camera_id"] != f"cam{k}":
+            raise InputError(f"{source}: cameras[{k}]: expected camera_id cam{k}, got {c['camera_id']}")
+        cameras.append(camera_from_dict(c))
+        if k == 0:
+            cam0_T_cams.append(np.eye(4))
+        elif "cam0_T_cam" not in c:
+            raise InputError(f"{source}: cameras[{k}]: a second camera needs cam0_T_cam (its pose in cam0)")
+        else:
+            cam0_T_cams.append(pose_from_dict(c["cam0_T_cam"], f"{source}: cameras[{k}].cam0_T_cam"))
+    e = d.get("errors", {})
+    errors = ErrorSpec(
+        robot_noise_m=float(e.get("robot_noise_mm", 0.0)) / 1e3,
+        robot_noise_rad=float(np.deg2rad(e.get("robot_noise_deg", 0.0))),
+        robot_scale=np.asarray(e.get("robot_scale", [0.0, 0.0, 0.0]), dtype=float),
+        robot_yaw_scale=float(e.get("robot_yaw_scale", 0.0)),
+        corner_noise_px=float(e.get("corner_noise_px", 0.3)),
+        time_offset_s=float(e.get("time_offset_ms", 0.0)) / 1e3,
+        time_jitter_s=float(e.get("time_jitter_ms", 0.0)) / 1e3,
+        outliers=tuple((o["kind"], int(o.get("count", 1))) for o in e.get("outliers", [])),
+    )
+    objects = d.get("objects", {})
+    return Scenario(
+        name=d.get("name", source),
+        configuration=cfg,
+        robot=robot,
+        X=pose_from_dict(truth[x_key], f"{source}: truth.{x_key}"),
+        Y=pose_from_dict(truth[y_key], f"{source}: truth.{y_key}"),
+        cameras=tuple(cameras),
+        cam0_T_cams=tuple(cam0_T_cams),
+        board=board_from_dict(d["board"]),
+        errors=errors,
+        n_objects=int(objects.get("count", 0)),
+        objects_z_m=objects.get("z_m"),
+        object_noise_m=float(objects.get("position_noise_mm", 0.0)) / 1e3,
+    )
+
+
+def unknowns_to_dict(configuration: Configuration, X: np.ndarray, Y: np.ndarray) -> dict:
+    """``{base_T_cam, flange_T_target}`` or ``{flange_T_cam, base_T_target}`` with a 4x4 beside each."""
+    x_key, y_key = UNKNOWNS[configuration]
+    return {x_key: pose_with_matrix(X), y_key: pose_with_matrix(Y)}
+
+
+def pose_with_matrix(T: np.ndarray) -> dict:
+    """Pose dict plus its 4x4 ``matrix`` for readers who want it."""
+    d = pose_to_dict(T)
+    d["matrix"] = np.asarray(T, dtype=float).tolist()
+    return d
+
+
+def rotation_error_deg(R1: np.ndarray, R2: np.ndarray) -> float:
+    """Angle between two rotations, degrees (handeye-math.md section 8)."""
+    return float(np.rad2deg(se3.rotation_distance(R1, R2)))

@@ -1,0 +1,364 @@
+"""SE(3) and SO(3) helpers (handeye-math.md section 1).
+
+`a_T_b` maps a point in frame b into frame a: ``p_in_a = a_T_b @ p_in_b``.
+Every function accepts a single transform or a stack (shape ``(..., 4, 4)``
+or ``(..., 3, 3)``) and keeps the leading shape. Metres and radians.
+Quaternions are ``[x, y, z, w]`` (ROS / Foxglove / scipy order).
+Pure numpy: no SciPy, no OpenCV, so the CLI imports this cheaply.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from handeye_cli.errors import InputError
+
+#: Rotations closer than this to orthonormal are re-orthonormalised quietly.
+ORTHO_QUIET_TOL = 1e-6
+#: Rotations further than this from orthonormal are refused.
+ORTHO_REFUSE_TOL = 1e-3
+
+
+def make_T(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Build transforms from rotations ``(..., 3, 3)`` and translations ``(..., 3)``, metres."""
+    R = np.asarray(R, dtype=float)
+    t = np.asarray(t, dtype=float)
+    shape = np.broadcast_shapes(R.shape[:-2], t.shape[:-1])
+    T = np.zeros(shape + (4, 4))
+    T[..., :3, :3] = R
+    T[..., :3, 3] = t
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def invert_T(a_T_b: np.ndarray) -> np.ndarray:
+    """Return ``b_T_a`` for a rigid transform (or stack) ``a_T_b``."""
+    a_T_b = np.asarray(a_T_b, dtype=float)
+    R = a_T_b[..., :3, :3]
+    t = a_T_b[..., :3, 3]
+    Rt = np.swapaxes(R, -1, -2)
+    return make_T(Rt, -np.einsum("...ij,...j->...i", Rt, t))
+
+
+def compose(*transforms: np.ndarray) -> np.ndarray:
+    """Compose left to right: ``compose(a_T_b, b_T_c) == a_T_c``."""
+    if not transforms:
+        raise ValueError("compose needs at least one transform")
+    out = np.asarray(transforms[0], dtype=float)
+    for T in transforms[1:]:
+        out = out @ np.asarray(T, dtype=float)
+    return out
+
+
+def apply_T(a_T_b: np.ndarray, points_in_b: np.ndarray) -> np.ndarray:
+    """Map points ``(..., N, 3)`` in frame b into frame a."""
+    a_T_b = np.asarray(a_T_b, dtype=float)
+    p = np.asarray(points_in_b, dtype=float)
+    return p @ np.swapaxes(a_T_b[..., :3, :3], -1, -2) + a_T_b[..., None, :3, 3]
+
+
+def orthonormality_error(R: np.ndarray) -> np.ndarray:
+    """``|R^T R - I|_F`` per rotation (handeye-math.md section 8)."""
+    R = np.asarray(R, dtype=float)
+    eye = np.eye(3)
+    return np.linalg.norm(np.swapaxes(R, -1, -2) @ R - eye, axis=(-2, -1))
+
+
+def project_to_SO3(M: np.ndarray) -> np.ndarray:
+    """Nearest rotation in the Frobenius norm: ``U diag(1, 1, det(U V^T)) V^T``."""
+    U, _, Vt = np.linalg.svd(np.asarray(M, dtype=float))
+    d = np.sign(np.linalg.det(U @ Vt))
+    d = np.where(d == 0, 1.0, d)
+    D = np.zeros(U.shape[:-2] + (3,))
+    D[..., 0] = 1.0
+    D[..., 1] = 1.0
+    D[..., 2] = d
+    return (U * D[..., None, :]) @ Vt
+
+
+def check_rotation(R: np.ndarray, name: str = "R") -> np.ndarray:
+    """Validate rotations; re-orthonormalise tiny errors, refuse large ones.
+
+    Raises
+    ------
+    InputError
+        On a wrong shape, non-finite values, ``|R^T R - I|_F > 1e-3`` or a
+        reflection; the message names the offending index.
+    """
+    R = np.asarray(R, dtype=float)
+    if R.shape[-2:] != (3, 3):
+        raise InputError(f"{name}: expected shape (3, 3), got {R.shape[-2:]}")
+    flat = R.reshape(-1, 3, 3)
+    for i, Ri in enumerate(flat):
+        where = f"{name}[{i}]" if R.ndim > 2 else name
+        if not np.all(np.isfinite(Ri)):
+            raise InputError(f"{where}: rotation has non-finite values")
+        err = float(orthonormality_error(Ri))
+        if err > ORTHO_REFUSE_TOL:
+            raise InputError(
+                f"{where}: rotation not orthonormal (|R^T R - I| = {err:.1e}); angles in degrees?"
+            )
+        if np.linalg.det(Ri) < 0:
+            raise InputError(f"{where}: rotation is a reflection (det < 0)")
+    err_all = orthonormality_error(R)
+    if np.all(err_all <= 1e-12):
+        return R.copy()
+    return np.where((err_all > 0)[..., None, None], project_to_SO3(R), R)
+
+
+def check_se3(T: np.ndarray, name: str = "T") -> np.ndarray:
+    """Validate rigid transforms ``(..., 4, 4)``; return a cleaned copy.
+
+    Raises
+    ------
+    InputError
+        Wrong shape, non-finite values, a bad last row or a rotation that is
+        not orthonormal (see :func:`check_rotation`).
+    """
+    T = np.asarray(T, dtype=float)
+    if T.shape[-2:] != (4, 4):
+        raise InputError(f"{name}: expected shape (4, 4), got {T.shape[-2:]}")
+    flat = T.reshape(-1, 4, 4)
+    for i, Ti in enumerate(flat):
+        where = f"{name}[{i}]" if T.ndim > 2 else name
+        if not np.all(np.isfinite(Ti)):
+            raise InputError(f"{where}: transform has non-finite values (NaN or inf)")
+        if not np.allclose(Ti[3], [0, 0, 0, 1], atol=1e-9):
+            raise InputError(f"{where}: last row must be [0, 0, 0, 1], got {Ti[3].tolist()}")
+    return make_T(check_rotation(T[..., :3, :3], name), T[..., :3, 3])
+
+
+# --- elementary rotations -------------------------------------------------
+
+
+def Rx(angle_rad: float | np.ndarray) -> np.ndarray:
+    """Rotation about x by ``angle_rad``."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    o, z = np.ones_like(c), np.zeros_like(c)
+    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+
+
+def Ry(angle_rad: float | np.ndarray) -> np.ndarray:
+    """Rotation about y by ``angle_rad``."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    o, z = np.ones_like(c), np.zeros_like(c)
+    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+
+
+def Rz(angle_rad: float | np.ndarray) -> np.ndarray:
+    """Rotation about z by ``angle_rad``."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    o, z = np.ones_like(c), np.zeros_like(c)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+_AXIS_FN = {"x": Rx, "y": Ry, "z": Rz}
+
+
+def matrix_from_euler(angles_rad: np.ndarray, seq: str) -> np.ndarray:
+    """Rotation from Euler angles.
+
+    ``seq`` follows SciPy: lower case is extrinsic (fixed axes), upper case
+    intrinsic (moving axes). ``"ZYX"`` intrinsic equals ``"xyz"`` extrinsic
+    with the angles reversed: KUKA's A, B, C is ``matrix_from_euler([A, B, C], "ZYX")``,
+    ``R = Rz(A) Ry(B) Rx(C)``.
+    """
+    angles = np.asarray(angles_rad, dtype=float)
+    if len(seq) != 3 or not (seq.islower() or seq.isupper()) or set(seq.lower()) - set("xyz"):
+        raise InputError(f"Euler sequence {seq!r}: expected three of x, y, z, all lower or all upper case")
+    if angles.shape[-1] != 3:
+        raise InputError(f"Euler angles: expected 3 per pose, got {angles.shape[-1]}")
+    mats = [_AXIS_FN[a.lower()](angles[..., k]) for k, a in enumerate(seq)]
+    if seq.isupper():  # intrinsic: R = R1 R2 R3
+        return mats[0] @ mats[1] @ mats[2]
+    return mats[2] @ mats[1] @ mats[0]  # extrinsic: R = R3 R2 R1
+
+
+# --- rotation vectors (axis-angle) ------------------------------------------
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    z = np.zeros(v.shape[:-1])
+    return np.stack(
+        [
+            np.stack([z, -v[..., 2], v[..., 1]], -1),
+            np.stack([v[..., 2], z, -v[..., 0]], -1),
+            np.stack([-v[..., 1], v[..., 0], z], -1),
+        ],
+        -2,
+    )
+
+
+skew = _skew
+
+
+def matrix_from_rotvec(rotvec: np.ndarray) -> np.ndarray:
+    """Rodrigues: rotation of ``|v|`` radians about ``v / |v|``."""
+    v = np.asarray(rotvec, dtype=float)
+    theta = np.linalg.norm(v, axis=-1)[..., None, None]
+    K = _skew(v)
+    small = theta < 1e-6
+    safe = np.where(small, 1.0, theta)
+    a = np.where(small, 1.0 - theta**2 / 6.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5 - theta**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
+    return np.eye(3) + a * K + b * (K @ K)
+
+
+def rotvec_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis * angle, angle in [0, pi]) of rotations ``(..., 3, 3)``.
+
+    Goes through the quaternion, so it stays accurate near 0 and near a half
+    turn (an arccos of the trace floors near 4e-8 rad; handeye-math.md section 8).
+    """
+    q = quat_xyzw_from_matrix(R)
+    return rotvec_from_quat_xyzw(q)
+
+
+def rotvec_from_quat_xyzw(q: np.ndarray) -> np.ndarray:
+    """Rotation vector from unit quaternions ``[x, y, z, w]``."""
+    q = np.asarray(q, dtype=float)
+    q = np.where(q[..., 3:4] < 0, -q, q)
+    s = np.linalg.norm(q[..., :3], axis=-1)
+    angle = 2.0 * np.arctan2(s, q[..., 3])
+    small = s < 1e-12
+    scale = np.where(small, 2.0 / np.where(q[..., 3] == 0, 1.0, q[..., 3]), angle / np.where(small, 1.0, s))
+    return q[..., :3] * scale[..., None]
+
+
+def rotation_angle(R: np.ndarray) -> np.ndarray:
+    """Rotation angle in radians, in [0, pi]."""
+    return np.linalg.norm(rotvec_from_matrix(R), axis=-1)
+
+
+def rotation_distance(R1: np.ndarray, R2: np.ndarray) -> np.ndarray:
+    """Angle of ``R1^T R2``, radians (handeye-math.md section 8)."""
+    R1 = np.asarray(R1, dtype=float)
+    R2 = np.asarray(R2, dtype=float)
+    return rotation_angle(np.swapaxes(R1, -1, -2) @ R2)
+
+
+def translation_distance(T1: np.ndarray, T2: np.ndarray) -> np.ndarray:
+    """``|t1 - t2|`` in metres."""
+    return np.linalg.norm(np.asarray(T1)[..., :3, 3] - np.asarray(T2)[..., :3, 3], axis=-1)
+
+
+# --- quaternions ------------------------------------------------------------
+
+
+def matrix_from_quat_xyzw(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices from quaternions ``[x, y, z, w]`` (normalised first).
+
+    Raises
+    ------
+    InputError
+        On a zero or non-finite quaternion.
+    """
+    q = np.asarray(q, dtype=float)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    if not np.all(np.isfinite(q)) or np.any(n < 1e-12):
+        raise InputError("quaternion is zero or not finite")
+    x, y, z, w = np.moveaxis(q / n, -1, 0)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
+
+
+def quat_xyzw_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``[x, y, z, w]`` with ``w >= 0`` (Shepperd's method)."""
+    R = np.asarray(R, dtype=float)
+    flat = R.reshape(-1, 3, 3)
+    tr = np.trace(flat, axis1=-2, axis2=-1)
+    diag = np.stack([flat[:, 0, 0], flat[:, 1, 1], flat[:, 2, 2]], -1)
+    # choose the largest of w, x, y, z for numerical stability
+    cand = np.concatenate([diag, tr[:, None]], -1)
+    k = np.argmax(cand, axis=-1)
+    q = np.empty((flat.shape[0], 4))
+    for idx in range(4):
+        m = k == idx
+        if not np.any(m):
+            continue
+        Rm = flat[m]
+        if idx == 3:
+            s = np.sqrt(1.0 + tr[m]) * 2.0
+            q[m] = np.stack(
+                [
+                    (Rm[:, 2, 1] - Rm[:, 1, 2]) / s,
+                    (Rm[:, 0, 2] - Rm[:, 2, 0]) / s,
+                    (Rm[:, 1, 0] - Rm[:, 0, 1]) / s,
+                    s / 4,
+                ],
+                -1,
+            )
+        else:
+            i, j, l = idx, (idx + 1) % 3, (idx + 2) % 3
+            s = np.sqrt(1.0 + Rm[:, i, i] - Rm[:, j, j] - Rm[:, l, l]) * 2.0
+            qq = np.empty((Rm.shape[0], 4))
+            qq[:, i] = s / 4
+            qq[:, j] = (Rm[:, j, i] + Rm[:, i, j]) / s
+            qq[:, l] = (Rm[:, l, i] + Rm[:, i, l]) / s
+            qq[:, 3] = (Rm[:, l, j] - Rm[:, j, l]) / s
+            q[m] = qq
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    q = np.where(q[:, 3:4] < 0, -q, q)
+    return q.reshape(R.shape[:-2] + (4,))
+
+
+def quat_xyzw_from_wxyz(q_wxyz: np.ndarray) -> np.ndarray:
+    """Reorder w-first quaternions (ABB, Eigen, COLMAP) to ``[x, y, z, w]``."""
+    q = np.asarray(q_wxyz, dtype=float)
+    return np.concatenate([q[..., 1:], q[..., :1]], -1)
+
+
+# --- averaging and interpolation ----------------------------------------------
+
+
+def average_rotations(R: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    """Chordal L2 mean on SO(3) of rotations ``(N, 3, 3)``: the projected weighted sum."""
+    R = np.asarray(R, dtype=float)
+    w = np.ones(R.shape[0]) if weights is None else np.asarray(weights, dtype=float)
+    return project_to_SO3(np.einsum("n,nij->ij", w, R))
+
+
+def slerp(R0: np.ndarray, R1: np.ndarray, s: float | np.ndarray) -> np.ndarray:
+    """Geodesic interpolation ``R0 exp(s log(R0^T R1))``; ``s`` in [0, 1] (broadcasts)."""
+    R0 = np.asarray(R0, dtype=float)
+    rel = rotvec_from_matrix(np.swapaxes(R0, -1, -2) @ np.asarray(R1, dtype=float))
+    s = np.asarray(s, dtype=float)[..., None]
+    return R0 @ matrix_from_rotvec(rel * s)
+
+
+def interpolate_T(T0: np.ndarray, T1: np.ndarray, s: float | np.ndarray) -> np.ndarray:
+    """SLERP the rotation, linearly interpolate the translation."""
+    T0 = np.asarray(T0, dtype=float)
+    T1 = np.asarray(T1, dtype=float)
+    sv = np.asarray(s, dtype=float)
+    t = T0[..., :3, 3] + sv[..., None] * (T1[..., :3, 3] - T0[..., :3, 3])
+    return make_T(slerp(T0[..., :3, :3], T1[..., :3, :3], sv), t)
+
+
+def random_rotation(rng: np.random.Generator, size: int | None = None) -> np.ndarray:
+    """Uniform random rotation(s) from a seeded generator."""
+    shape = () if size is None else (size,)
+    q = rng.normal(size=shape + (4,))
+    return matrix_from_quat_xyzw(q)
+
+
+# --- small-motion parametrisation (for refinement) ---------------------------
+
+
+def exp_se3(xi: np.ndarray) -> np.ndarray:
+    """Transform from ``[rotvec (rad), translation (m)]`` (decoupled, not the screw exponential)."""
+    xi = np.asarray(xi, dtype=float)
+    return make_T(matrix_from_rotvec(xi[..., :3]), xi[..., 3:])
+
+
+def log_se3(T: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`exp_se3`: ``[rotvec, translation]``."""
+    T = np.asarray(T, dtype=float)
+    return np.concatenate([rotvec_from_matrix(T[..., :3, :3]), T[..., :3, 3]], -1)

@@ -1,0 +1,658 @@
+"""Recordings written by ``handeye simulate``: a Foxglove MCAP, or a folder of images and YAML.
+
+MCAP layout (every channel JSON with a JSON Schema, so Foxglove shows it as is):
+
+* ``/handeye/recording``: the manifest (schema ``handeye.recording.v<N>``), one message;
+* ``/<camera_id>/calibration``: ``foxglove.CameraCalibration``, one message per camera;
+* ``/<camera_id>/image/compressed``: ``foxglove.CompressedImage``, JPEG or PNG, base64 in JSON;
+* ``/robot/pose``: ``foxglove.PoseInFrame``, ``base_T_flange`` per robot pose;
+* ``/tf``: ``foxglove.FrameTransform``, the same poses as base -> flange.
+
+Images are in frame ``<camera_id>_optical``. Stamps are the messages'
+``timestamp`` (log time equals it); the manifest and the calibrations sit at
+the first stamp. Chunks are zstd-compressed: zstd takes back the third that
+base64 adds to JPEG and PNG data (a 375 kB JPEG is 500 kB in base64 and 374 kB
+after zstd), which matters for the 20 MB sample-data budget; zstd is also what
+ROS 2 bags use, so every MCAP reader handles it.
+
+Folder layout::
+
+    recording.yaml      the manifest; its frames name each image file and give its stamp
+    cameras.yaml        {cameras: [camera, ...]}
+    poses.yaml          {base_frame, flange_frame, poses: [{stamp_ns, base_T_flange}, ...]}
+    images/<camera_id>_<index:04d>.<jpg|png>     index counts each camera's images from 0
+
+A camera is an entry of the manifest's ``cameras`` (``schemas/common.v1.json``
+``camera``): ``camera_id``, ``width_px``, ``height_px``, ``K`` (3x3, px),
+``distortion_model`` (``none``, ``plumb_bob``, ``rational_polynomial``,
+``equidistant``) and ``dist``. On ``/<camera_id>/calibration`` it becomes a
+``foxglove.CameraCalibration`` with Foxglove's model names: ``equidistant`` is
+``kannala_brandt`` (the same OpenCV fisheye model) and ``none`` is
+``plumb_bob`` with zero coefficients (the same camera), ``R`` the identity and
+``P = [K | 0]`` (no rectification).
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import operator
+import os
+import re
+import secrets
+import shutil
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from mcap.records import Channel, Message
+from mcap.writer import CompressionType
+
+from handeye_cli import model
+from handeye_cli.errors import InputError
+from handeye_cli.io import artefact, mcap_codec, yaml_codec
+from handeye_cli.io import schema as schema_mod
+
+#: Chunk size of recording files, bytes: a few images per chunk keeps seeking in Foxglove quick.
+CHUNK_SIZE = 1024 * 1024
+#: Compression of recording files (see the module docstring).
+COMPRESSION = CompressionType.ZSTD
+
+MANIFEST_TOPIC = "/handeye/recording"
+ROBOT_POSE_TOPIC = "/robot/pose"
+#: Files and folders of a recording folder; anything else in a target folder stops a rewrite.
+FOLDER_ENTRIES = ("cameras.yaml", "images", "poses.yaml", "recording.yaml")
+
+#: Our distortion model -> Foxglove's name for it (a zero-coefficient plumb_bob is no distortion).
+FOXGLOVE_DISTORTION = {
+    "none": "plumb_bob",
+    "plumb_bob": "plumb_bob",
+    "rational_polynomial": "rational_polynomial",
+    "equidistant": "kannala_brandt",
+}
+_FROM_FOXGLOVE = {theirs: ours for ours, theirs in FOXGLOVE_DISTORTION.items() if ours != "none"}
+#: Image format -> (leading bytes of such a file, file suffix in a folder).
+IMAGE_FORMATS = {"jpeg": (b"\xff\xd8\xff", "jpg"), "png": (b"\x89PNG\r\n\x1a\n", "png")}
+
+_CAMERA_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_IMAGE_TOPIC = re.compile(r"^/(?P<camera>[A-Za-z][A-Za-z0-9_]*)/image/compressed$")
+_CALIBRATION_TOPIC = re.compile(r"^/(?P<camera>[A-Za-z][A-Za-z0-9_]*)/calibration$")
+
+_NUMBERS = {"type": "array", "items": {"type": "number"}}
+
+#: JSON Schema of ``foxglove.CompressedImage`` (fields of Foxglove's published schema).
+COMPRESSED_IMAGE_SCHEMA = {
+    "title": "foxglove.CompressedImage",
+    "description": "A compressed image",
+    "type": "object",
+    "properties": {
+        "timestamp": mcap_codec.FOXGLOVE_TIME_SCHEMA,
+        "frame_id": {"type": "string"},
+        # contentEncoding tells Foxglove to decode the JSON string into the image bytes
+        "data": {"type": "string", "contentEncoding": "base64"},
+        "format": {"type": "string"},
+    },
+    "required": ["timestamp", "frame_id", "data", "format"],
+}
+
+#: JSON Schema of ``foxglove.CameraCalibration``.
+CAMERA_CALIBRATION_SCHEMA = {
+    "title": "foxglove.CameraCalibration",
+    "description": "Camera calibration parameters",
+    "type": "object",
+    "properties": {
+        "timestamp": mcap_codec.FOXGLOVE_TIME_SCHEMA,
+        "frame_id": {"type": "string"},
+        "width": {"type": "integer", "minimum": 0},
+        "height": {"type": "integer", "minimum": 0},
+        "distortion_model": {"type": "string"},
+        "D": _NUMBERS,
+        "K": {**_NUMBERS, "minItems": 9, "maxItems": 9},
+        "R": {**_NUMBERS, "minItems": 9, "maxItems": 9},
+        "P": {**_NUMBERS, "minItems": 12, "maxItems": 12},
+    },
+}
+
+#: JSON Schema of ``foxglove.PoseInFrame``.
+POSE_IN_FRAME_SCHEMA = {
+    "title": "foxglove.PoseInFrame",
+    "description": "A timestamped pose for an object or reference frame in 3D space",
+    "type": "object",
+    "properties": {
+        "timestamp": mcap_codec.FOXGLOVE_TIME_SCHEMA,
+        "frame_id": {"type": "string"},
+        "pose": {
+            "title": "foxglove.Pose",
+            "type": "object",
+            "properties": {
+                "position": mcap_codec.vector_schema("foxglove.Vector3", "xyz"),
+                "orientation": mcap_codec.vector_schema("foxglove.Quaternion", "xyzw"),
+            },
+            "required": ["position", "orientation"],
+        },
+    },
+    "required": ["timestamp", "frame_id", "pose"],
+}
+
+
+def image_topic(camera_id: str) -> str:
+    """Topic of a camera's compressed images."""
+    return f"/{camera_id}/image/compressed"
+
+
+def calibration_topic(camera_id: str) -> str:
+    """Topic of a camera's intrinsics."""
+    return f"/{camera_id}/calibration"
+
+
+def optical_frame(camera_id: str) -> str:
+    """Frame id of a camera's images (x right, y down, z forward)."""
+    return f"{camera_id}_optical"
+
+
+@dataclass(frozen=True)
+class _Recording:
+    manifest: dict
+    cameras: list[dict]  # as given
+    calibrations: list[dict]  # foxglove.CameraCalibration fields per camera, without stamp and frame
+    images: list[tuple[int, str, str, bytes]]
+    poses: list[tuple[int, dict]]  # stamp_ns, base_T_flange as {translation_m, quat_xyzw}
+    base_frame: str
+    flange_frame: str
+
+
+def _stamp(value: object, where: str) -> int:
+    try:
+        stamp = operator.index(value)  # ints and numpy ints; never a float rounded quietly
+    except TypeError as err:
+        raise InputError(f"{where}: stamp_ns must be an integer (ns), got {value!r}") from err
+    if stamp < 0:
+        raise InputError(f"{where}: stamp_ns must not be negative, got {stamp}")
+    return stamp
+
+
+def _numbers(value: object, size: int, where: str) -> list[float]:
+    try:
+        flat = np.asarray(value, dtype=float).ravel()
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{where}: expected numbers ({err})") from err
+    if size and flat.size != size:
+        raise InputError(f"{where}: expected {size} numbers (row-major), got {flat.size}")
+    if not np.all(np.isfinite(flat)):
+        raise InputError(f"{where}: non-finite number")
+    return [float(v) for v in flat]
+
+
+def _camera(camera: dict, where: str) -> dict:
+    """Check the fields the calibration channel needs; return ``foxglove.CameraCalibration`` fields."""
+    required = ("camera_id", "width_px", "height_px", "K", "distortion_model")
+    missing = [key for key in required if key not in camera]
+    if missing:
+        raise InputError(f"{where}: missing {', '.join(missing)}")
+    camera_id = camera["camera_id"]
+    if not isinstance(camera_id, str) or not _CAMERA_ID.match(camera_id):
+        raise InputError(f"{where}.camera_id: expected a name like 'cam0', got {camera_id!r}")
+    size = {}
+    for key in ("width_px", "height_px"):
+        try:
+            size[key] = operator.index(camera[key])
+        except TypeError as err:
+            raise InputError(f"{where}.{key}: expected an integer, got {camera[key]!r}") from err
+        if size[key] <= 0:
+            raise InputError(f"{where}.{key}: expected a positive size, got {size[key]}")
+    model_name = camera["distortion_model"]
+    if model_name not in FOXGLOVE_DISTORTION:
+        raise InputError(
+            f"{where}.distortion_model: {model_name!r} is not one of {', '.join(FOXGLOVE_DISTORTION)}"
+        )
+    K = _numbers(camera["K"], 9, f"{where}.K")
+    dist = _numbers(camera.get("dist", []), 0, f"{where}.dist")
+    return {
+        "width": size["width_px"],
+        "height": size["height_px"],
+        "distortion_model": FOXGLOVE_DISTORTION[model_name],
+        "D": [0.0] * 5 if model_name == "none" else dist,
+        "K": K,
+        "R": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        "P": K[0:3] + [0.0] + K[3:6] + [0.0] + K[6:9] + [0.0],
+    }
+
+
+def _prepare(
+    manifest: dict,
+    cameras: list[dict],
+    images: Iterable[tuple[int, str, str, bytes]],
+    robot_poses: list[tuple[int, np.ndarray]],
+    base_frame: str,
+    flange_frame: str,
+) -> _Recording:
+    kind, _ = schema_mod.parse_schema_id(manifest.get("schema"), "manifest")
+    if kind != "recording":
+        raise InputError(f"manifest: expected a recording artefact, got {kind}")
+    calibrations = [_camera(camera, f"cameras[{i}]") for i, camera in enumerate(cameras)]
+    ids = [camera["camera_id"] for camera in cameras]
+    if len(set(ids)) != len(ids):
+        raise InputError(f"cameras: camera ids must be unique, got {', '.join(ids)}")
+    checked_images = []
+    for i, (stamp, camera_id, fmt, data) in enumerate(images):
+        where = f"images[{i}]"
+        if camera_id not in ids:
+            raise InputError(f"{where}: camera {camera_id!r} is not among the cameras ({', '.join(ids)})")
+        if fmt not in IMAGE_FORMATS:
+            raise InputError(f"{where}: format {fmt!r} is not one of {', '.join(IMAGE_FORMATS)}")
+        payload = bytes(data)
+        if not payload.startswith(IMAGE_FORMATS[fmt][0]):
+            raise InputError(f"{where}: data does not look like {fmt} (wrong leading bytes)")
+        checked_images.append((_stamp(stamp, where), camera_id, fmt, payload))
+    poses = []
+    for i, (stamp, base_T_flange) in enumerate(robot_poses):
+        where = f"robot_poses[{i}]"
+        T = model.pose_from_dict(np.asarray(base_T_flange), where)
+        poses.append((_stamp(stamp, where), model.pose_to_dict(T)))
+    return _Recording(manifest, list(cameras), calibrations, checked_images, poses, base_frame, flange_frame)
+
+
+def _calibration_message(camera_id: str, calibration: dict, stamp_ns: int) -> dict:
+    frame_id = optical_frame(camera_id)
+    return {"timestamp": mcap_codec.foxglove_time(stamp_ns), "frame_id": frame_id, **calibration}
+
+
+def _pose_message(stamp_ns: int, frame_id: str, pose: dict) -> dict:
+    t = pose["translation_m"]
+    q = pose["quat_xyzw"]
+    return {
+        "timestamp": mcap_codec.foxglove_time(stamp_ns),
+        "frame_id": frame_id,
+        "pose": {
+            "position": {"x": t[0], "y": t[1], "z": t[2]},
+            "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]},
+        },
+    }
+
+
+def _image_message(stamp_ns: int, camera_id: str, fmt: str, data: bytes) -> dict:
+    return {
+        "timestamp": mcap_codec.foxglove_time(stamp_ns),
+        "frame_id": optical_frame(camera_id),
+        "data": base64.b64encode(data).decode("ascii"),
+        "format": fmt,
+    }
+
+
+def _encode_mcap(rec: _Recording, manifest_schema: dict | None) -> bytes:
+    buffer = io.BytesIO()
+    writer = mcap_codec.new_writer(buffer, compression=COMPRESSION, chunk_size=CHUNK_SIZE)
+    schema_ids: dict[str, int] = {}
+
+    def channel(topic: str, name: str, schema: dict) -> int:
+        if name not in schema_ids:
+            schema_ids[name] = writer.register_schema(
+                name=name, encoding="jsonschema", data=mcap_codec.encode_json(schema)
+            )
+        return writer.register_channel(
+            topic=topic, message_encoding="json", schema_id=schema_ids[name], metadata={}
+        )
+
+    _, version = schema_mod.parse_schema_id(rec.manifest["schema"], "manifest")
+    if manifest_schema is None:
+        manifest_schema = schema_mod.load_schema("recording", version)
+    manifest_channel = channel(MANIFEST_TOPIC, f"handeye.recording.v{version}", manifest_schema)
+    calibration_channels = [
+        channel(calibration_topic(c["camera_id"]), "foxglove.CameraCalibration", CAMERA_CALIBRATION_SCHEMA)
+        for c in rec.cameras
+    ]
+    image_channels = {
+        c["camera_id"]: channel(
+            image_topic(c["camera_id"]), "foxglove.CompressedImage", COMPRESSED_IMAGE_SCHEMA
+        )
+        for c in rec.cameras
+    }
+    pose_channel = channel(ROBOT_POSE_TOPIC, "foxglove.PoseInFrame", POSE_IN_FRAME_SCHEMA)
+    tf_channel = channel(mcap_codec.TF_TOPIC, "foxglove.FrameTransform", mcap_codec.FRAME_TRANSFORM_SCHEMA)
+
+    stamps = [s for s, *_ in rec.images] + [s for s, _ in rec.poses]
+    start_ns = min(stamps, default=0)
+    # (log time, rank, index): equal stamps go manifest, calibrations, tf, robot pose, images,
+    # each in input order, so the file is in log-time order and its bytes depend on the inputs only.
+    events = [(start_ns, 0, 0)]
+    events += [(start_ns, 1, i) for i in range(len(rec.cameras))]
+    events += [(stamp, rank, i) for i, (stamp, _) in enumerate(rec.poses) for rank in (2, 3)]
+    events += [(stamp, 4, i) for i, (stamp, *_) in enumerate(rec.images)]
+    sequences: dict[int, int] = {}
+    for stamp, rank, i in sorted(events):
+        if rank == 0:
+            channel_id, message = manifest_channel, rec.manifest
+        elif rank == 1:
+            camera_id = rec.cameras[i]["camera_id"]
+            channel_id = calibration_channels[i]
+            message = _calibration_message(camera_id, rec.calibrations[i], stamp)
+        elif rank == 2:
+            channel_id = tf_channel
+            message = mcap_codec.frame_transform(stamp, rec.base_frame, rec.flange_frame, rec.poses[i][1])
+        elif rank == 3:
+            channel_id, message = pose_channel, _pose_message(stamp, rec.base_frame, rec.poses[i][1])
+        else:
+            _, camera_id, fmt, data = rec.images[i]
+            channel_id, message = image_channels[camera_id], _image_message(stamp, camera_id, fmt, data)
+        sequence = sequences.get(channel_id, 0)
+        sequences[channel_id] = sequence + 1
+        data = mcap_codec.encode_json(message)
+        writer.add_message(channel_id, log_time=stamp, data=data, publish_time=stamp, sequence=sequence)
+    writer.finish()
+    return buffer.getvalue()
+
+
+def write_recording_mcap(
+    path: str | os.PathLike[str],
+    *,
+    manifest: dict,
+    cameras: list[dict],
+    images: Iterable[tuple[int, str, str, bytes]],
+    robot_poses: list[tuple[int, np.ndarray]],
+    base_frame: str = "base",
+    flange_frame: str = "flange",
+    manifest_schema: dict | None = None,
+) -> None:
+    """Write a recording as one MCAP file that Foxglove can play, atomically.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Target ``.mcap`` file; its directory must exist.
+    manifest : dict
+        The ``handeye/recording/<N>`` artefact describing the session (validate it first).
+    cameras : list of dict
+        One camera dict per camera (module docstring); ``K`` may be 3x3 or 9 numbers.
+    images : iterable of (int, str, str, bytes)
+        ``(stamp_ns, camera_id, format, data)`` with format ``"jpeg"`` or ``"png"``
+        and the encoded file as data; stamps in integer nanoseconds.
+    robot_poses : list of (int, ndarray, shape (4, 4))
+        ``(stamp_ns, base_T_flange)``, flange in base, metres.
+    base_frame, flange_frame : str
+        Frame ids of the robot base and flange on ``/robot/pose`` and ``/tf``.
+    manifest_schema : dict, optional
+        JSON Schema of the manifest channel; the package's schema for the manifest's
+        version by default.
+
+    Raises
+    ------
+    InputError
+        On an inconsistent input (unknown camera, bad format, negative stamp,
+        non-rigid pose) or a target that cannot be written.
+    """
+    rec = _prepare(manifest, cameras, images, robot_poses, base_frame, flange_frame)
+    _check_references(rec.manifest, [image_topic(camera["camera_id"]) for camera in rec.cameras])
+    artefact.atomic_write_bytes(path, _encode_mcap(rec, manifest_schema))
+
+
+def _is_recording_folder(directory: Path) -> bool:
+    try:
+        manifest = yaml_codec.load((directory / "recording.yaml").read_bytes(), "recording.yaml")
+    except (OSError, InputError):
+        return False
+    return str(manifest.get("schema", "")).startswith("handeye/recording/")
+
+
+def _check_replaceable(target: Path) -> None:
+    if not target.exists():
+        return
+    if not target.is_dir():
+        raise InputError(f"{target}: exists and is not a directory")
+    entries = sorted(entry.name for entry in target.iterdir())
+    if not entries:
+        return
+    if not _is_recording_folder(target):
+        raise InputError(
+            f"{target}: directory is not empty and holds no handeye recording; choose another output"
+        )
+    foreign = [name for name in entries if name not in FOLDER_ENTRIES]
+    if foreign:
+        raise InputError(
+            f"{target}: holds files that are not part of a handeye recording ({', '.join(foreign)}); "
+            "move them or choose another output"
+        )
+
+
+def _sibling(target: Path, tag: str) -> Path:
+    while True:
+        candidate = target.with_name(f".{target.name}.{secrets.token_hex(4)}.{tag}")
+        if not candidate.exists():
+            return candidate
+
+
+def _write_file(path: Path, data: bytes) -> None:
+    with path.open("xb") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
+
+
+def _image_files(rec: _Recording) -> list[str]:
+    counts: dict[str, int] = {}
+    names = []
+    for _, camera_id, fmt, _ in rec.images:
+        index = counts.get(camera_id, 0)
+        counts[camera_id] = index + 1
+        names.append(f"images/{camera_id}_{index:04d}.{IMAGE_FORMATS[fmt][1]}")
+    return names
+
+
+def _check_references(manifest: dict, available: list[str]) -> None:
+    # The manifest's frames name each image (a file in a folder, a topic in an MCAP); a name
+    # that was never written would leave `detect` with a frame it cannot find.
+    frames = manifest.get("frames")
+    for i, frame in enumerate(frames if isinstance(frames, list) else []):
+        images = frame.get("images") if isinstance(frame, dict) else None
+        for camera_id, name in images.items() if isinstance(images, dict) else ():
+            if name not in available:
+                where = f"manifest: frames[{i}].images.{camera_id}"
+                example = f" (e.g. {available[0]!r} is)" if available else ""
+                raise InputError(f"{where}: {name!r} is not written{example}")
+
+
+def _fill_folder(root: Path, rec: _Recording, names: list[str]) -> None:
+    (root / "images").mkdir()
+    for name, (_, _, _, data) in zip(names, rec.images, strict=True):
+        _write_file(root / name, data)
+    poses = {
+        "base_frame": rec.base_frame,
+        "flange_frame": rec.flange_frame,
+        "poses": [{"stamp_ns": stamp, "base_T_flange": pose} for stamp, pose in rec.poses],
+    }
+    _write_file(root / "recording.yaml", yaml_codec.dump(rec.manifest))
+    _write_file(root / "cameras.yaml", yaml_codec.dump({"cameras": rec.cameras}))
+    _write_file(root / "poses.yaml", yaml_codec.dump(poses))
+    artefact.fsync_directory(root / "images")
+    artefact.fsync_directory(root)
+
+
+def write_recording_folder(
+    directory: str | os.PathLike[str],
+    *,
+    manifest: dict,
+    cameras: list[dict],
+    images: Iterable[tuple[int, str, str, bytes]],
+    robot_poses: list[tuple[int, np.ndarray]],
+    base_frame: str = "base",
+    flange_frame: str = "flange",
+) -> None:
+    """Write a recording as a folder of images and YAML (module docstring), all or nothing.
+
+    The folder is built under a temporary name beside the target, then renamed
+    into place. An existing target must be empty or a previous handeye
+    recording, which is then replaced whole; the old one is only removed once
+    the new one is in place.
+
+    Parameters
+    ----------
+    directory : str or PathLike
+        Target folder; its parent must exist.
+    manifest, cameras, images, robot_poses, base_frame, flange_frame
+        As for :func:`write_recording_mcap`.
+
+    Raises
+    ------
+    InputError
+        On inconsistent input, a target holding anything but a handeye
+        recording, or a write that fails (nothing is left behind).
+    """
+    target = Path(directory)
+    rec = _prepare(manifest, cameras, images, robot_poses, base_frame, flange_frame)
+    names = _image_files(rec)
+    _check_references(rec.manifest, names)
+    _check_replaceable(target)
+    if not target.parent.is_dir():
+        raise InputError(f"{target}: cannot write, directory '{target.parent}' does not exist")
+    temp = _sibling(target, "tmp")
+    try:
+        temp.mkdir()  # mode 0o777 less the umask, like any folder the user makes
+        _fill_folder(temp, rec, names)
+        if target.exists():
+            old = _sibling(target, "old")
+            os.rename(target, old)
+            try:
+                os.rename(temp, target)
+            except BaseException:
+                os.rename(old, target)
+                raise
+            shutil.rmtree(old)
+        else:
+            os.rename(temp, target)
+        artefact.fsync_directory(target.parent)
+    except BaseException as err:
+        shutil.rmtree(temp, ignore_errors=True)
+        if isinstance(err, OSError):
+            raise InputError(f"{target}: cannot write ({err.strerror or err})") from err
+        raise
+
+
+def _read_mcap_records(path: str | os.PathLike[str]) -> Iterator[Channel | Message]:
+    source = os.fspath(path)
+    try:
+        handle = open(path, "rb")  # opened apart from the with below, to name the errors
+    except FileNotFoundError as err:
+        raise InputError(f"{source}: no such file") from err
+    except OSError as err:
+        raise InputError(f"{source}: cannot read ({err.strerror or err})") from err
+    channels: dict[int, Channel] = {}
+    with handle:
+        for record in mcap_codec.read_records(handle, source):
+            if isinstance(record, Channel):
+                channels[record.id] = record
+                yield record
+            elif isinstance(record, Message):
+                if record.channel_id not in channels:
+                    raise InputError(
+                        f"{source}: MCAP file is truncated or corrupt "
+                        f"(message on channel {record.channel_id}, which is never defined)"
+                    )
+                yield record
+
+
+def _camera_from(camera_id: str, message: dict) -> dict:
+    model_name = message["distortion_model"]
+    if model_name not in _FROM_FOXGLOVE:
+        raise ValueError(f"distortion model {model_name!r} is not one of {', '.join(_FROM_FOXGLOVE)}")
+    K = message["K"]
+    return {
+        "camera_id": camera_id,
+        "width_px": message["width"],
+        "height_px": message["height"],
+        "K": [K[0:3], K[3:6], K[6:9]],
+        "distortion_model": _FROM_FOXGLOVE[model_name],
+        "dist": message["D"],
+    }
+
+
+def _stamp_of(message: dict) -> int:
+    return message["timestamp"]["sec"] * 1_000_000_000 + message["timestamp"]["nsec"]
+
+
+def _iter_images(path: str | os.PathLike[str]) -> Iterator[tuple[int, str, str, bytes]]:
+    cameras: dict[int, str] = {}
+    for record in _read_mcap_records(path):
+        if isinstance(record, Channel):
+            match = _IMAGE_TOPIC.match(record.topic)
+            if match:
+                cameras[record.id] = match["camera"]
+        elif record.channel_id in cameras:
+            message = json.loads(record.data)
+            data = base64.b64decode(message["data"])
+            yield _stamp_of(message), cameras[record.channel_id], message["format"], data
+
+
+def read_recording_mcap(
+    path: str | os.PathLike[str],
+) -> tuple[dict, list[dict], Iterator[tuple[int, str, str, bytes]], list[tuple[int, np.ndarray]]]:
+    """Read back a recording written by :func:`write_recording_mcap`.
+
+    Stamps come from the messages' ``timestamp``, not the MCAP log time
+    (recordings.md). The images are read lazily, in a second pass over the
+    file, so a session's images need not all sit in memory.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The ``.mcap`` file.
+
+    Returns
+    -------
+    manifest : dict
+        The recording artefact, not yet validated.
+    cameras : list of dict
+        ``{camera_id, width_px, height_px, K, distortion_model, dist}`` per
+        camera in channel order, from the calibration channels (a camera written
+        with ``none`` reads back as ``plumb_bob`` with zero coefficients; the
+        manifest keeps the full entries).
+    images : iterator of (int, str, str, bytes)
+        ``(stamp_ns, camera_id, format, data)`` in log-time order.
+    robot_poses : list of (int, ndarray, shape (4, 4))
+        ``(stamp_ns, base_T_flange)``, flange in base, metres.
+
+    Raises
+    ------
+    InputError
+        If the file is damaged or lacks the manifest or a camera's calibration.
+    """
+    source = os.fspath(path)
+    topics: dict[int, str] = {}
+    manifest = None
+    cameras: dict[str, dict] = {}
+    image_cameras: list[str] = []
+    poses: list[tuple[int, np.ndarray]] = []
+    for record in _read_mcap_records(path):
+        if isinstance(record, Channel):
+            topics[record.id] = record.topic
+            match = _IMAGE_TOPIC.match(record.topic)
+            if match:
+                image_cameras.append(match["camera"])
+            continue
+        topic = topics[record.channel_id]
+        calibration = _CALIBRATION_TOPIC.match(topic)
+        try:
+            if topic == MANIFEST_TOPIC:
+                manifest = json.loads(record.data)
+            elif calibration and calibration["camera"] not in cameras:
+                cameras[calibration["camera"]] = _camera_from(calibration["camera"], json.loads(record.data))
+            elif topic == ROBOT_POSE_TOPIC:
+                message = json.loads(record.data)
+                p, q = message["pose"]["position"], message["pose"]["orientation"]
+                pose = {"translation_m": [p[k] for k in "xyz"], "quat_xyzw": [q[k] for k in "xyzw"]}
+                where = f"{source}: {ROBOT_POSE_TOPIC} message {len(poses)}"
+                poses.append((_stamp_of(message), model.pose_from_dict(pose, where)))
+        except (KeyError, TypeError, ValueError) as err:
+            # a file from another writer: name the topic rather than fail with a bare KeyError
+            raise InputError(f"{source}: topic '{topic}': unexpected message content ({err!r})") from err
+
+    present = ", ".join(sorted(set(topics.values()))) or "no channels"
+    if manifest is None:
+        raise InputError(f"{source}: no messages on topic '{MANIFEST_TOPIC}' (present: {present})")
+    for camera_id in image_cameras:
+        if camera_id not in cameras:
+            topic = calibration_topic(camera_id)
+            raise InputError(
+                f"{source}: no messages on topic '{topic}' for camera {camera_id} (present: {present})"
+            )
+    return manifest, list(cameras.values()), _iter_images(path), poses
