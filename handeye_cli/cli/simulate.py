@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from handeye_cli.cli._common import Quiet, Seed, check_output_path, log, stage_errors
+from handeye_cli.cli._common import ConfigFile, Quiet, Seed, check_output_path, invocation, log, stage_errors
 from handeye_cli.cli.app import app
 
 
@@ -26,6 +26,7 @@ def _sibling(output: Path, suffix: str) -> Path:
 
 @app.command(short_help="Simulate a session with ground truth. e.g. handeye simulate sc.yaml -o s.mcap")
 def simulate(
+    ctx: typer.Context,
     scenario: Annotated[
         Path, typer.Argument(help="Scenario YAML (schemas/scenario.v1.json); '-' for stdin.")
     ],
@@ -53,6 +54,7 @@ def simulate(
         ),
     ] = None,
     seed: Seed = 0,
+    config: ConfigFile = None,
     quiet: Quiet = False,
 ) -> None:
     """Simulate a calibration session from a scenario, deterministic for a given --seed.
@@ -75,8 +77,8 @@ def simulate(
         doc = read_artefact(scenario, "scenario")
         gt_path = ground_truth or _sibling(output, "ground_truth")
         obj_path = objects or (None if to_stdout else _sibling(output, "objects"))
-        argv = ["simulate", scenario.name, "-o", output.name, "--emit", emit.value, "--seed", str(seed)]
-        prov = make_provenance(argv, {"emit": emit.value, "seed": seed}, {scenario.name: scenario})
+        argv, params = invocation(ctx, "simulate")
+        prov = make_provenance(argv, params, {str(scenario): scenario})
         sess = stage.run(doc, source=str(scenario), seed=seed)
         log(f"simulated {len(sess.session.frames)} frames ({sess.session.scenario.name})", quiet)
 

@@ -1,0 +1,147 @@
+"""`handeye solve POSES -o CALIBRATION`: the camera pose from a pose set or a pose-pair table."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from handeye_cli.cli._common import ConfigFile, Quiet, check_output_path, invocation, log, stage_errors
+from handeye_cli.cli.app import app
+from handeye_cli.model import Configuration
+
+# kept in step with handeye_cli.core.solve.SOLVERS (a test checks), without importing the solvers here
+Solver = StrEnum(
+    "Solver",
+    {
+        n: n
+        for n in ("kronecker", "tsai", "park", "horaud", "andreff", "daniilidis", "shah", "li", "sylvester")
+    },
+)
+
+
+class Pairs(StrEnum):
+    all = "all"
+    consecutive = "consecutive"
+    star = "star"
+
+
+class Loss(StrEnum):
+    linear = "linear"
+    soft_l1 = "soft_l1"
+    huber = "huber"
+    cauchy = "cauchy"
+
+
+class Export(StrEnum):
+    none = "none"
+    ros = "ros"
+
+
+def _mm(value: float | None) -> float | None:
+    return None if value is None else value / 1e3
+
+
+@app.command(short_help="Solve for the camera pose. e.g. handeye solve poses.yaml -o calib.yaml")
+def solve(
+    ctx: typer.Context,
+    poses: Annotated[
+        Path, typer.Argument(help="Pose set (.yaml/.mcap), pose-pair table (.yaml/.csv) or '-'.")
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Calibration (.yaml/.mcap) or '-'.")],
+    solver: Annotated[
+        Solver, typer.Option(help="Linear solver; kronecker handles 4-DOF robots.")
+    ] = Solver.kronecker,
+    configuration: Annotated[
+        Configuration | None,
+        typer.Option(help="eye_in_hand or eye_to_hand, when the input does not say (CSV)."),
+    ] = None,
+    dof: Annotated[int | None, typer.Option(help="Robot DOF, 6 or 4 [default: found from the data].")] = None,
+    target_height_mm: Annotated[
+        float | None,
+        typer.Option(help="4-DOF eye-to-hand: board origin above the TCP origin along base z, mm."),
+    ] = None,
+    target_z_in_base_mm: Annotated[
+        float | None, typer.Option(help="4-DOF eye-in-hand: the board origin's z in the base frame, mm.")
+    ] = None,
+    camera_z_on_flange_mm: Annotated[
+        float | None, typer.Option(help="4-DOF: the camera's known height along the flange z axis, mm.")
+    ] = None,
+    constraint_sigma_mm: Annotated[
+        float | None, typer.Option(help="1-sigma of the height given, mm.")
+    ] = None,
+    target_flat: Annotated[
+        bool | None, typer.Option("--target-flat/--target-not-flat", help="Board mounted flat on the flange.")
+    ] = None,
+    refine: Annotated[
+        bool, typer.Option("--refine/--no-refine", help="Nonlinear refinement with robot-pose corrections.")
+    ] = False,
+    robot_sigma_mm: Annotated[float, typer.Option(help="Robot accuracy, 1-sigma per axis, mm.")] = 0.2,
+    robot_sigma_deg: Annotated[float, typer.Option(help="Robot accuracy, 1-sigma per axis, deg.")] = 0.02,
+    cam_sigma_mm: Annotated[
+        float | None, typer.Option(help="Board pose accuracy, mm [default: from the linear residuals].")
+    ] = None,
+    cam_sigma_deg: Annotated[
+        float | None, typer.Option(help="Board pose accuracy, deg [default: from the linear residuals].")
+    ] = None,
+    loss: Annotated[Loss, typer.Option(help="Robust loss of the refinement.")] = Loss.linear,
+    pairs: Annotated[Pairs, typer.Option(help="Motion pairs of the linear solvers.")] = Pairs.all,
+    export: Annotated[
+        Export, typer.Option(help="Also write a ROS 2 static-transform launch file.")
+    ] = Export.none,
+    ros_parent_frame: Annotated[
+        str | None, typer.Option(help="ROS parent frame [base_link or tool0].")
+    ] = None,
+    ros_child_frame: Annotated[str, typer.Option(help="ROS child frame.")] = "camera_optical_frame",
+    config: ConfigFile = None,
+    quiet: Quiet = False,
+) -> None:
+    """Solve AX = XB (and AX = YB) for the camera pose, in both configurations, 6-DOF and 4-DOF.
+
+    A 4-DOF robot (all rotations about the vertical) cannot show the camera
+    height: give it with --target-height-mm (eye-to-hand) or
+    --target-z-in-base-mm (eye-in-hand), or in the pose set's constraints.
+
+    Example: handeye solve poses.yaml -o calib.yaml --target-height-mm 45
+    """
+    with stage_errors("solve"):
+        from handeye_cli.io.artefact import atomic_write_bytes, make_provenance, write_artefact
+        from handeye_cli.io.posepairs import read_poses
+        from handeye_cli.stages import solve as stage
+
+        check_output_path(output)
+        argv, params = invocation(ctx, "solve")
+        prov = make_provenance(argv, params, {str(poses): poses})
+        doc = read_poses(poses, provenance=prov, configuration=configuration)
+        options = stage.SolveOptions(
+            solver=solver.value,
+            dof=dof,
+            pairs=pairs.value,
+            constraints={
+                "target_height_m": _mm(target_height_mm),
+                "target_z_in_base_m": _mm(target_z_in_base_mm),
+                "camera_z_on_flange_m": _mm(camera_z_on_flange_mm),
+                "sigma_m": _mm(constraint_sigma_mm),
+                "target_flat": target_flat,
+            },
+            refine=refine,
+            robot_sigma_mm=robot_sigma_mm,
+            robot_sigma_deg=robot_sigma_deg,
+            cam_sigma_mm=cam_sigma_mm,
+            cam_sigma_deg=cam_sigma_deg,
+            loss=loss.value,
+        )
+        calib = stage.run(doc, source=str(poses), options=options, provenance=prov)
+        write_artefact(output, calib)
+        if export is Export.ros:
+            default_parent = "base_link" if calib["configuration"] == "eye_to_hand" else "tool0"
+            text = stage.ros_static_transform(calib, ros_parent_frame or default_parent, ros_child_frame)
+            target = (
+                Path("handeye_static_tf.launch.py")
+                if str(output) == "-"
+                else output.with_suffix(".launch.py")
+            )
+            atomic_write_bytes(target, text.encode())
+        log(stage.summary(calib), quiet)

@@ -1,0 +1,303 @@
+"""`handeye solve`: pose set in, calibration document out (no files touched here)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from handeye_cli.convert import UNKNOWNS, pose_with_matrix
+from handeye_cli.core.se3 import rotvec_from_matrix
+from handeye_cli.core.solve import VerticalConstraint, loop_residuals, solve
+from handeye_cli.errors import HandeyeError, InputError
+from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict, schema_id
+
+#: Constraint keys of the pose set (pose-pairs.md) and the CLI options that override them.
+CONSTRAINT_OPTIONS = {
+    "target_height_m": "--target-height-mm",
+    "target_z_in_base_m": "--target-z-in-base-mm",
+    "camera_z_on_flange_m": "--camera-z-on-flange-mm",
+    "sigma_m": "--constraint-sigma-mm",
+    "target_flat": "--target-flat",
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolveOptions:
+    """What the user asked for; lengths in metres, angles in degrees as the CLI gives them."""
+
+    solver: str = "kronecker"
+    dof: int | None = None
+    pairs: str = "all"
+    constraints: dict | None = None  # overrides of the pose set's constraints, metres
+    refine: bool = False
+    robot_sigma_mm: float = 0.2
+    robot_sigma_deg: float = 0.02
+    cam_sigma_mm: float | None = None
+    cam_sigma_deg: float | None = None
+    loss: str = "linear"
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class PoseArrays:
+    """The reference camera's view of a pose set, as arrays."""
+
+    configuration: Configuration
+    indices: list[int]  # frame indices of the pose set
+    base_T_flange: np.ndarray  # (N, 4, 4) reported flange in base, m
+    cam_T_target: np.ndarray  # (N, 4, 4) board in cam0, m
+
+
+def pose_arrays(doc: dict, source: str) -> PoseArrays:
+    """Robot poses and cam0 board poses of every frame that cam0 observed."""
+    P, C, idx = [], [], []
+    for f in doc["frames"]:
+        obs = [o for o in f["observations"] if o["camera_id"] == "cam0"]
+        if not obs:
+            continue
+        where = f"{source}: frames[{f['index']}]"
+        P.append(pose_from_dict(f["base_T_flange"], f"{where}.base_T_flange"))
+        C.append(pose_from_dict(obs[0]["cam_T_target"], f"{where}.cam_T_target"))
+        idx.append(int(f["index"]))
+    if not P:
+        raise InputError(f"{source}: no frame has an observation by cam0, the reference camera")
+    return PoseArrays(
+        configuration=Configuration(doc["configuration"]),
+        indices=idx,
+        base_T_flange=np.stack(P),
+        cam_T_target=np.stack(C),
+    )
+
+
+def merged_constraints(doc: dict, overrides: dict | None) -> tuple[dict, dict]:
+    """The pose set's constraints with the command line's on top, and where each came from."""
+    merged = {k: v for k, v in (doc.get("constraints") or {}).items() if v is not None}
+    source = {k: f"{k} of the pose set" for k in merged}
+    for key, value in (overrides or {}).items():
+        if value is not None:
+            merged[key] = value
+            source[key] = CONSTRAINT_OPTIONS[key]
+    return merged, source
+
+
+def _constraint(merged: dict) -> VerticalConstraint | None:
+    fields = {k: merged[k] for k in CONSTRAINT_OPTIONS if k in merged}
+    return VerticalConstraint(**fields) if fields else None
+
+
+def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> dict:
+    """Solve a validated pose set; return the calibration document.
+
+    Raises
+    ------
+    InputError, UnsolvableError
+        From the solver's checks, with the motion or option to add.
+    """
+    arrays = pose_arrays(doc, source)
+    cfg = arrays.configuration
+    merged, constraint_source = merged_constraints(doc, options.constraints)
+    constraint = _constraint(merged)
+    dof = options.dof if options.dof is not None else doc.get("dof")
+    try:
+        result = solve(
+            arrays.base_T_flange,
+            arrays.cam_T_target,
+            cfg,
+            solver=options.solver,
+            constraints=constraint,
+            dof=dof,
+            pairs=options.pairs,
+        )
+        refinement = _refine_pose_pairs(arrays, result, options, constraint) if options.refine else None
+    except HandeyeError as err:  # the maths knows no file names: say which input it was
+        raise type(err)(f"{source}: {err}") from err
+    X, Y = (refinement["X"], refinement["Y"]) if refinement else (result.X, result.Y)
+    diag = dict(result.diagnostics)
+    rot_deg, trans_mm = loop_residuals(X, Y, arrays.base_T_flange, arrays.cam_T_target, cfg)
+    x_key, y_key = UNKNOWNS[cfg]
+    out: dict = {
+        "schema": schema_id("calibration"),
+        "configuration": cfg.value,
+        "solver": options.solver + ("+refine" if refinement else ""),
+        "dof": int(result.dof),
+        x_key: pose_with_matrix(X),
+        y_key: pose_with_matrix(Y),
+    }
+    if doc.get("cameras"):
+        out["cameras"] = doc["cameras"]
+    vc = diag.pop("vertical_correction", None)
+    if vc is not None:
+        vc = dict(vc)
+        if vc.get("source") in constraint_source:
+            vc["given_by"] = constraint_source[vc["source"]]
+        out["vertical_correction"] = vc
+    out["residuals"] = [
+        {"index": i, "rot_deg": float(r), "trans_mm": float(t)}
+        for i, r, t in zip(arrays.indices, rot_deg, trans_mm, strict=True)
+    ]
+    out["observability"] = _observability(diag, result.dof)
+    out["uncertainty"] = _uncertainty(cfg, refinement, vc)
+    if refinement is not None:
+        out["robot_corrections"] = refinement["robot_corrections"]
+    out["diagnostics"] = {
+        "raw_orthogonality": diag.get("raw_orthogonality"),
+        "loop_rot_rms_deg": float(np.sqrt(np.mean(rot_deg**2))),
+        "loop_trans_rms_mm": float(np.sqrt(np.mean(trans_mm**2))),
+        "n_poses": len(arrays.indices),
+        "pairs": options.pairs,
+        **({"refinement": refinement["summary"]} if refinement else {}),
+    }
+    out["diagnostics"] = {k: v for k, v in out["diagnostics"].items() if v is not None}
+    out["provenance"] = provenance
+    return out
+
+
+_OBSERVABILITY_KEYS = (
+    "singular_values",
+    "condition_number",
+    "rank",
+    "degenerate_directions",
+    "axis_spread_deg",
+    "common_axis_in_base",
+    "flange_z",
+    "height_change_rms_mm",
+    "unobservable_direction",
+)
+
+
+def _observability(diag: dict, dof: int) -> dict:
+    obs = {"dof": int(dof), "robot": "4-DOF (all rotations about one vertical axis)" if dof == 4 else "6-DOF"}
+    obs.update({k: diag[k] for k in _OBSERVABILITY_KEYS if k in diag})
+    return obs
+
+
+def _uncertainty(cfg: Configuration, refinement: dict | None, vc: dict | None) -> dict:
+    x_key, y_key = UNKNOWNS[cfg]
+    unc: dict = {}
+    if refinement is not None:
+        unc["method"] = refinement["summary"]["method"]
+        unc["transforms"] = refinement["sigmas"]
+    else:
+        unc["method"] = "none: the linear solvers give no covariance; use --refine"
+    if vc is not None:
+        unc["unobservable"] = [
+            f"{x_key} height along base z: not seen by the motion; fixed by {vc.get('source')} "
+            f"with 1-sigma {1e3 * (vc.get('sigma_m') or 0.0):.3g} mm"
+        ]
+    return unc
+
+
+def _refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constraint) -> dict:
+    """Robot-world refinement with robot priors (handeye-math.md section 9, pose pairs only)."""
+    from handeye_cli.core.solve.refine import refine
+
+    cam_deg, cam_mm, estimated = options.cam_sigma_deg, options.cam_sigma_mm, False
+    if cam_deg is None or cam_mm is None:
+        # no stated camera accuracy: take it from the linear solution's loop scatter, less the robot's share
+        rot, trans = loop_residuals(
+            result.X, result.Y, arrays.base_T_flange, arrays.cam_T_target, arrays.configuration
+        )
+        rms_deg = float(np.sqrt(np.mean(rot**2) / 3.0))
+        rms_mm = float(np.sqrt(np.mean(trans**2) / 3.0))
+        cam_deg = cam_deg or max(np.sqrt(max(rms_deg**2 - options.robot_sigma_deg**2, 0.0)), 1e-3)
+        cam_mm = cam_mm or max(np.sqrt(max(rms_mm**2 - options.robot_sigma_mm**2, 0.0)), 1e-3)
+        estimated = True
+    r = refine(
+        arrays.base_T_flange,
+        arrays.cam_T_target,
+        arrays.configuration,
+        result.X,
+        result.Y,
+        cam_sigma_deg=cam_deg,
+        cam_sigma_mm=cam_mm,
+        robot_sigma_deg=options.robot_sigma_deg,
+        robot_sigma_mm=options.robot_sigma_mm,
+        dof=result.dof,
+        constraint=constraint,
+        loss=options.loss,
+    )
+    x_key, y_key = UNKNOWNS[arrays.configuration]
+    sig = [
+        {"name": x_key, "rot_sigma_deg": r.sigma_X_deg.tolist(), "trans_sigma_mm": r.sigma_X_mm.tolist()},
+        {"name": y_key, "rot_sigma_deg": r.sigma_Y_deg.tolist(), "trans_sigma_mm": r.sigma_Y_mm.tolist()},
+    ]
+    corrections = [
+        {
+            "index": i,
+            "rot_deg": [float(v) for v in np.rad2deg(c[:3])],
+            "trans_mm": [float(v) for v in 1e3 * c[3:]],
+        }
+        for i, c in zip(arrays.indices, r.robot_corrections, strict=True)
+    ]
+    summary = {
+        "method": "robot-world refinement of the pose pairs with robot priors (handeye-math.md section 9)",
+        "cam_sigma_deg": float(cam_deg),
+        "cam_sigma_mm": float(cam_mm),
+        "cam_sigma_estimated": estimated,
+        "robot_sigma_deg": options.robot_sigma_deg,
+        "robot_sigma_mm": options.robot_sigma_mm,
+        "loss": options.loss,
+        **{k: v for k, v in r.diagnostics.items() if isinstance(v, (int, float, str, bool))},
+    }
+    return {"sigmas": sig, "robot_corrections": corrections, "summary": summary, "X": r.X, "Y": r.Y}
+
+
+def ros_static_transform(calibration: dict, parent_frame: str, child_frame: str) -> str:
+    """A ROS 2 launch file publishing the camera transform with tf2's static_transform_publisher."""
+    cfg = Configuration(calibration["configuration"])
+    x_key = UNKNOWNS[cfg][0]
+    pose = pose_to_dict(pose_from_dict(calibration[x_key], x_key))
+    (x, y, z), (qx, qy, qz, qw) = pose["translation_m"], pose["quat_xyzw"]
+    args = [
+        "--x", repr(x), "--y", repr(y), "--z", repr(z),
+        "--qx", repr(qx), "--qy", repr(qy), "--qz", repr(qz), "--qw", repr(qw),
+        "--frame-id", parent_frame, "--child-frame-id", child_frame,
+    ]  # fmt: skip
+    quoted = ", ".join(f'"{a}"' for a in args)
+    return (
+        f'"""Static transform {parent_frame} -> {child_frame} ({x_key}) from handeye.\n\n'
+        f"Same as: ros2 run tf2_ros static_transform_publisher {' '.join(args)}\n"
+        '"""\n\n'
+        "from launch import LaunchDescription\n"
+        "from launch_ros.actions import Node\n\n\n"
+        "def generate_launch_description():\n"
+        "    return LaunchDescription(\n"
+        "        [\n"
+        "            Node(\n"
+        '                package="tf2_ros",\n'
+        '                executable="static_transform_publisher",\n'
+        f'                name="handeye_{x_key.lower()}",\n'
+        f"                arguments=[{quoted}],\n"
+        "            )\n"
+        "        ]\n"
+        "    )\n"
+    )
+
+
+def summary(calibration: dict) -> str:
+    """A few lines for stderr: the result, what was assumed, how well it fits."""
+    cfg = Configuration(calibration["configuration"])
+    obs = calibration["observability"]
+    lines = [f"{cfg.value}, {obs['robot']}, solver {calibration['solver']}"]
+    if "axis_spread_deg" in obs and obs["dof"] == 4:
+        lines[0] += f" (rotation axis spread {obs['axis_spread_deg']:.2f} deg)"
+    for key in UNKNOWNS[cfg]:
+        T = pose_from_dict(calibration[key], key)
+        t_mm = ", ".join(f"{v:.2f}" for v in 1e3 * T[:3, 3])
+        rv = ", ".join(f"{v:.3f}" for v in np.rad2deg(rotvec_from_matrix(T[:3, :3])))
+        lines.append(f"{key}: t = [{t_mm}] mm, rotvec = [{rv}] deg")
+    vc = calibration.get("vertical_correction")
+    if vc and vc.get("applied"):
+        given = vc.get("given_by", vc.get("source"))
+        lines.append(
+            f"  unobservable height fixed by {given} = {1e3 * vc['value_m']:.2f} mm "
+            f"(1-sigma {1e3 * (vc.get('sigma_m') or 0.0):.2f} mm)"
+        )
+    for t in calibration["uncertainty"].get("transforms", []):
+        r = ", ".join(f"{v:.3f}" for v in t["rot_sigma_deg"])
+        s = ", ".join(f"{v:.2f}" for v in t["trans_sigma_mm"])
+        lines.append(f"  1-sigma {t['name']}: rot [{r}] deg, trans [{s}] mm")
+    d = calibration["diagnostics"]
+    rms = f"{d['loop_rot_rms_deg']:.3f} deg, {d['loop_trans_rms_mm']:.2f} mm"
+    lines.append(f"loop residual RMS: {rms} over {d['n_poses']} poses")
+    return "\n".join(lines)

@@ -1,0 +1,207 @@
+"""`handeye solve` end to end: pose sets and pose-pair tables in, calibrations out."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from handeye_cli.core import se3
+from handeye_cli.core.solve import SOLVERS
+from handeye_cli.io.artefact import read_artefact
+from handeye_cli.io.yaml_codec import dump as dump_yaml
+from handeye_cli.model import pose_from_dict, pose_to_dict
+from tests.cli.conftest import run_cli
+from tests.scenarios import scenario_doc
+
+
+def _simulate_poseset(tmp_path, configuration, robot_type, **overrides):
+    scen = tmp_path / "scenario.yaml"
+    scen.write_bytes(dump_yaml(scenario_doc(configuration, robot_type, **overrides)))
+    poses, truth = tmp_path / "poses.yaml", tmp_path / "truth.yaml"
+    args = ["simulate", str(scen), "--emit", "poseset", "-o", str(poses), "--ground-truth", str(truth), "-q"]
+    assert run_cli(args).exit_code == 0
+    return poses, read_artefact(truth, "ground_truth")
+
+
+def _errors(calib: dict, truth: dict, key: str) -> tuple[float, float]:
+    A, B = pose_from_dict(calib[key], key), pose_from_dict(truth[key], key)
+    return float(np.rad2deg(se3.rotation_distance(A[:3, :3], B[:3, :3]))), float(
+        se3.translation_distance(A, B)
+    )
+
+
+def test_solver_names_match_the_core():
+    from handeye_cli.cli.solve import Solver
+
+    assert tuple(s.value for s in Solver) == SOLVERS
+
+
+def test_noise_free_4dof_eye_to_hand_with_the_height_from_the_pose_set(tmp_path):
+    noise_free = {"corner_noise_px": 0.0}
+    poses, truth = _simulate_poseset(
+        tmp_path,
+        "eye_to_hand",
+        "parallel4",
+        errors=noise_free,
+        constraints={"target_height_m": 0.04, "sigma_m": 1e-3},
+    )
+    out = tmp_path / "calib.yaml"
+    result = run_cli(["solve", str(poses), "-o", str(out)])
+    assert result.exit_code == 0, result.stderr
+    calib = read_artefact(out, "calibration")
+    assert calib["dof"] == 4 and calib["vertical_correction"]["applied"]
+    for key in ("base_T_cam", "flange_T_target"):
+        rot_deg, trans_m = _errors(calib, truth, key)
+        # exact corners through PnP and YAML: the whole chain is exact to ~1e-10
+        assert rot_deg < 1e-7 and trans_m < 1e-8
+    assert "unobservable height fixed by target_height_m of the pose set = 40.00 mm" in result.stderr
+
+
+def test_4dof_without_a_height_exits_1_naming_the_option(tmp_path):
+    poses, _ = _simulate_poseset(tmp_path, "eye_to_hand", "parallel4")
+    out = tmp_path / "calib.yaml"
+    result = run_cli(["solve", str(poses), "-o", str(out)])
+    assert result.exit_code == 1
+    assert "--target-height-mm" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+    # the number on the command line is enough
+    assert run_cli(["solve", str(poses), "-o", str(out), "--target-height-mm", "40", "-q"]).exit_code == 0
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_every_solver_6dof_eye_in_hand_through_the_cli(tmp_path, solver):
+    poses, truth = _simulate_poseset(tmp_path, "eye_in_hand", "arm6", errors={"corner_noise_px": 0.0})
+    out = tmp_path / "calib.yaml"
+    assert run_cli(["solve", str(poses), "-o", str(out), "--solver", solver, "-q"]).exit_code == 0
+    calib = read_artefact(out, "calibration")
+    assert calib["solver"] == solver and calib["dof"] == 6
+    for key in ("flange_T_cam", "base_T_target"):
+        rot_deg, trans_m = _errors(calib, truth, key)
+        assert rot_deg < 1e-6 and trans_m < 1e-7
+
+
+def test_refinement_reports_uncertainty_and_robot_corrections(tmp_path):
+    noisy = {"corner_noise_px": 0.3, "robot_noise_mm": 0.2, "robot_noise_deg": 0.02}
+    poses, truth = _simulate_poseset(tmp_path, "eye_in_hand", "arm6", errors=noisy, robot={"n_poses": 12})
+    out = tmp_path / "calib.yaml"
+    result = run_cli(["solve", str(poses), "-o", str(out), "--refine"])
+    assert result.exit_code == 0, result.stderr
+    calib = read_artefact(out, "calibration")
+    sig = {t["name"]: t for t in calib["uncertainty"]["transforms"]}
+    assert set(sig) == {"flange_T_cam", "base_T_target"}
+    rot_deg, trans_m = _errors(calib, truth, "flange_T_cam")
+    # the true error is of the order of the reported sigma (NEES is checked in tests/core over seeds)
+    assert trans_m * 1e3 < 4 * np.linalg.norm(sig["flange_T_cam"]["trans_sigma_mm"])
+    assert 0.01 < max(sig["flange_T_cam"]["trans_sigma_mm"]) < 5.0
+    assert len(calib["robot_corrections"]) == 12
+    assert "1-sigma flange_T_cam" in result.stderr
+
+
+def _table_from_poseset(poses_path, *, matrices: bool) -> dict:
+    doc = read_artefact(poses_path, "poseset")
+    pairs = []
+    for f in doc["frames"]:
+        P = pose_from_dict(f["base_T_flange"], "P")
+        C = pose_from_dict(f["observations"][0]["cam_T_target"], "C")
+        enc = (lambda T: T.tolist()) if matrices else pose_to_dict
+        pairs.append({"stamp": f["stamp_ns"] / 1e9, "base_T_flange": enc(P), "cam_T_target": enc(C)})
+    return {"configuration": doc["configuration"], "pairs": pairs}
+
+
+def test_pose_pair_yaml_and_csv_give_the_pose_sets_answer(tmp_path):
+    poses, _ = _simulate_poseset(tmp_path, "eye_in_hand", "arm6")
+    ref = tmp_path / "ref.yaml"
+    assert run_cli(["solve", str(poses), "-o", str(ref), "-q"]).exit_code == 0
+    X_ref = pose_from_dict(read_artefact(ref, "calibration")["flange_T_cam"], "X")
+
+    inputs = {}
+    for matrices in (True, False):
+        table = tmp_path / f"pairs_{matrices}.yaml"
+        table.write_text(yaml.safe_dump(_table_from_poseset(poses, matrices=matrices), sort_keys=False))
+        inputs[table] = []
+    doc = _table_from_poseset(poses, matrices=False)
+    rows = ["stamp,flange_tx,flange_ty,flange_tz,flange_qx,flange_qy,flange_qz,flange_qw,"
+            "target_tx,target_ty,target_tz,target_qx,target_qy,target_qz,target_qw"]  # fmt: skip
+    for p in doc["pairs"]:
+        values = [p["stamp"], *p["base_T_flange"]["translation_m"], *p["base_T_flange"]["quat_xyzw"]]
+        values += [*p["cam_T_target"]["translation_m"], *p["cam_T_target"]["quat_xyzw"]]
+        rows.append(",".join(repr(float(v)) for v in values))
+    csv = tmp_path / "pairs.csv"
+    csv.write_text("\n".join(rows) + "\n")
+    inputs[csv] = ["--configuration", "eye_in_hand"]
+    for path, extra in inputs.items():
+        out = tmp_path / f"{path.stem}_calib.yaml"
+        result = run_cli(["solve", str(path), "-o", str(out), "-q", *extra])
+        assert result.exit_code == 0, result.stderr
+        X = pose_from_dict(read_artefact(out, "calibration")["flange_T_cam"], "X")
+        np.testing.assert_allclose(X, X_ref, atol=1e-12)
+    assert (
+        run_cli(["solve", str(csv), "-o", str(tmp_path / "x.yaml")]).exit_code == 2
+    )  # CSV needs --configuration
+
+
+def _bump(i: int, key: str, delta: float):
+    """Add ``delta`` to the rotation entry (0, 1) of one pose of the table."""
+
+    def mutate(pairs):
+        pairs[i][key][0][1] += delta
+
+    return mutate
+
+
+@pytest.mark.parametrize(
+    ("mutate", "exit_code", "needle"),
+    [
+        (lambda pairs: pairs[3]["cam_T_target"][0].__setitem__(0, float("nan")), 2, "pairs[3].cam_T_target"),
+        (_bump(2, "base_T_flange", 0.05), 2, "pairs[2].base_T_flange: rotation not orthonormal"),
+        (_bump(2, "base_T_flange", 1e-8), 0, None),  # re-orthonormalised quietly
+        (lambda pairs: pairs.__delitem__(slice(2, None)), 1, "pairs.yaml: need at least 3 poses, got 2"),
+        (
+            lambda pairs: pairs.__setitem__(slice(None), [pairs[0]] * 5),
+            1,
+            "only 1 distinct robot poses among 5",
+        ),
+    ],
+)
+def test_bad_or_degenerate_tables(tmp_path, mutate, exit_code, needle):
+    poses, _ = _simulate_poseset(tmp_path, "eye_in_hand", "arm6")
+    table = _table_from_poseset(poses, matrices=True)
+    mutate(table["pairs"])
+    path = tmp_path / "pairs.yaml"
+    path.write_text(yaml.safe_dump(table, sort_keys=False))
+    out = tmp_path / "calib.yaml"
+    result = run_cli(["solve", str(path), "-o", str(out), "-q"])
+    assert result.exit_code == exit_code, result.stderr
+    if needle:
+        assert needle in result.stderr and len(result.stderr.strip().splitlines()) == 1
+        assert not out.exists()
+
+
+def test_parallel_axes_on_a_claimed_6dof_robot_name_the_fix(tmp_path):
+    poses, _ = _simulate_poseset(tmp_path, "eye_to_hand", "parallel4")
+    result = run_cli(["solve", str(poses), "-o", str(tmp_path / "c.yaml"), "--dof", "6"])
+    assert result.exit_code == 1 and "parallel" in result.stderr and "--dof 4" in result.stderr
+
+
+def test_ros_export_and_config_round_trip(tmp_path):
+    poses, _ = _simulate_poseset(tmp_path, "eye_to_hand", "parallel4")
+    out = tmp_path / "calib.yaml"
+    args = ["solve", str(poses), "-o", str(out), "--target-height-mm", "40", "--export", "ros", "-q"]
+    assert run_cli(args).exit_code == 0
+    calib = read_artefact(out, "calibration")
+    launch = (tmp_path / "calib.launch.py").read_text()
+    x, y, z = calib["base_T_cam"]["translation_m"]
+    assert f'"--x", "{x!r}"' in launch and '"--frame-id", "base_link"' in launch
+    compile(launch, "calib.launch.py", "exec")  # valid Python for ros2 launch
+    # provenance.parameters is a config that re-runs the stage to the same bytes
+    config = tmp_path / "solve.yaml"
+    config.write_text(yaml.safe_dump(calib["provenance"]["parameters"]))
+    again = tmp_path / "again" / "calib.yaml"
+    again.parent.mkdir()
+    assert run_cli(["solve", str(poses), "-o", str(again), "--config", str(config), "-q"]).exit_code == 0
+    assert again.read_bytes() == out.read_bytes()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("no-such-option: 1\n")
+    result = run_cli(["solve", str(poses), "-o", str(again), "--config", str(bad)])
+    assert result.exit_code == 2 and "unknown option 'no-such-option'" in result.stderr

@@ -1,0 +1,73 @@
+"""Solvers on real recordings from public projects (../shared/real-data), read through the table reader.
+
+Published results are the projects' own; where a recording is too noisy for
+its published value to be a tight oracle, OpenCV's solver on the same pairs
+is the oracle and the published value only a sanity bound.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from handeye_cli.core import se3
+from handeye_cli.core.solve import solve
+from handeye_cli.core.solve.opencv import opencv_hand_eye
+from handeye_cli.io.posepairs import poseset_from_table
+from handeye_cli.model import pose_from_dict
+from handeye_cli.stages.solve import pose_arrays
+from tests import real_data
+
+
+def _arrays(table: dict, name: str):
+    doc = poseset_from_table(table, source=name, provenance={})
+    return pose_arrays(doc, name), doc.get("reference", {})
+
+
+def _err(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
+    return float(np.rad2deg(se3.rotation_distance(A[:3, :3], B[:3, :3]))), float(
+        se3.translation_distance(A, B) * 1e3
+    )
+
+
+@pytest.mark.parametrize("solver", ["kronecker", "park", "daniilidis", "shah", "sylvester"])
+def test_moveit_eye_to_hand_matches_the_published_camera_pose(solver):
+    a, ref = _arrays(real_data.moveit_e2h(), "moveit")
+    r = solve(a.base_T_flange, a.cam_T_target, a.configuration, solver=solver)
+    rot, trans = _err(r.X, pose_from_dict(ref["base_T_cam"], "reference"))
+    # the published rotation is printed as Euler angles to 3 decimals (0.06 deg each) and the unit test
+    # accepts 1 % (Eigen isApprox); measured: 0.32 deg and 0.9-1.2 mm for every solver
+    assert rot < 0.5 and trans < 2.0
+    assert r.diagnostics["loop_trans_rms_mm"] < 6.0
+
+
+def test_camodocal_eye_to_hand_agrees_with_opencv_park_on_noisy_pairs():
+    """42 noisy pairs with rotations up to 175 deg; the published value came from a Ceres refinement.
+
+    Measured: kronecker is 1 mm and 0.1 deg from OpenCV Park, 26 mm and 8 deg from the published
+    flange_T_target (OpenCV Park: 26 mm, 7.8 deg), with a loop RMS of 4.0 deg and 6.7 mm.
+    """
+    a, ref = _arrays(real_data.camodocal_e2h(), "camodocal")
+    r = solve(a.base_T_flange, a.cam_T_target, a.configuration, solver="kronecker")
+    X_cv = opencv_hand_eye(a.base_T_flange, a.cam_T_target, a.configuration, "park")
+    rot, trans = _err(r.X, X_cv)
+    assert rot < 0.5 and trans < 5.0
+    rot_ref, trans_ref = _err(r.Y, pose_from_dict(ref["flange_T_target"], "reference"))
+    assert rot_ref < 10.0 and trans_ref < 40.0
+
+
+def test_ethz_eye_in_hand_time_aligned_streams():
+    """113 pairs formed by nearest stamp (< 11 ms) from 50 Hz robot and 30 Hz camera streams.
+
+    No published result: OpenCV Park on the same pairs is the oracle. Measured: kronecker within
+    0.9 mm and 0.05 deg of it, base_T_target constant to a loop RMS of 4.5 mm.
+    """
+    a, _ = _arrays(real_data.ethz_eih(), "ethz")
+    assert len(a.indices) > 100
+    r = solve(a.base_T_flange, a.cam_T_target, a.configuration, solver="kronecker")
+    rot, trans = _err(r.X, opencv_hand_eye(a.base_T_flange, a.cam_T_target, a.configuration, "park"))
+    assert rot < 0.3 and trans < 3.0
+    assert r.diagnostics["loop_trans_rms_mm"] < 6.0 and r.diagnostics["loop_rot_rms_deg"] < 1.0
+    # a wrong reading of the conventions does not fit: inverting the camera poses breaks the chain
+    wrong = solve(a.base_T_flange, se3.invert_T(a.cam_T_target), a.configuration, solver="kronecker")
+    assert wrong.diagnostics["loop_trans_rms_mm"] > 10 * r.diagnostics["loop_trans_rms_mm"]
