@@ -29,12 +29,17 @@ bench: venv
 	$(BIN)/python bench/bench.py
 
 # The demo works on copies in $(OUT)/ and never touches sample_data/.
+# Until `detect` reads the recorded images, the pose set comes from the same scenario and seed
+# as the recording, at the pose level (corners with 0.3 px noise, PnP).
 demo: venv
 	@mkdir -p $(OUT)
 	$(BIN)/handeye --version
-	$(BIN)/handeye simulate sample_data/e2h_parallel4/scenario.yaml --emit poseset \
-	    -o $(OUT)/e2h_poses.yaml --ground-truth $(OUT)/e2h_truth.yaml --seed $(SEED)
-	$(BIN)/python bench/demo.py sample_data $(OUT)
+	@for s in e2h_parallel4 eih_arm6_stereo; do \
+	  echo "== $$s: simulate the pose set, solve, refine"; \
+	  $(BIN)/handeye simulate sample_data/$$s/scenario.yaml --emit poseset --seed $(SEED) -q \
+	      -o $(OUT)/$$s.poses.yaml --ground-truth $(OUT)/$$s.truth.yaml || exit 1; \
+	  $(BIN)/handeye solve $(OUT)/$$s.poses.yaml -o $(OUT)/$$s.calib.yaml --refine --export ros || exit 1; \
+	done
 
 # Regenerates sample_data/ bit for bit (same seed, pinned environment).
 sample-data: venv

@@ -75,8 +75,83 @@ def bench_render() -> None:
     print()
 
 
+def _poses(scenario: str, n: int, seed: int):
+    """Pose-level session from a sample scenario with ``n`` poses: (P, C, truth X, Y, configuration, constraint)."""
+    from handeye_cli.io.artefact import read_artefact
+    from handeye_cli.stages import simulate as sim_stage
+    from handeye_cli.stages.solve import merged_constraints, pose_arrays
+
+    doc = read_artefact(ROOT / "sample_data" / scenario / "scenario.yaml", "scenario")
+    doc["robot"] = {**doc["robot"], "n_poses": n}
+    sess = sim_stage.run(doc, source=scenario, seed=seed)
+    ps = sim_stage.poseset_doc(sess, {})
+    a = pose_arrays(ps, scenario)
+    sc = sess.session.scenario
+    return a, sc.X, sc.Y, merged_constraints(ps, None)[0]
+
+
+def _err(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
+    from handeye_cli.core import se3
+
+    return float(np.rad2deg(se3.rotation_distance(A[:3, :3], B[:3, :3]))), float(se3.translation_distance(A, B) * 1e3)
+
+
+def bench_solvers() -> None:
+    from handeye_cli.core.solve import solve
+    from handeye_cli.core.solve.opencv import opencv_hand_eye
+
+    methods = ("tsai", "park", "horaud", "andreff", "daniilidis")
+    print("## Linear solvers, 6-DOF eye-in-hand (sample scenario eih_arm6_stereo, 0.3 px corners,")
+    print("## 0.2 mm / 0.02 deg robot noise), per call, same pose pairs for both\n")
+    print("| poses | method | handeye (ms) | OpenCV (ms) | ratio | handeye X error (deg / mm) | OpenCV X error (deg / mm) |")
+    print("|---|---|---|---|---|---|---|")
+    for n in (10, 20, 50, 200):
+        a, X_true, _, _ = _poses("eih_arm6_stereo", n, seed=n)
+        P, C, cfg = a.base_T_flange, a.cam_T_target, a.configuration
+        repeat = 20 if n <= 50 else 5
+        for m in ("kronecker", *methods):
+            t_ours = _median_time(lambda m=m: solve(P, C, cfg, solver=m), repeat)
+            X = solve(P, C, cfg, solver=m).X
+            ours = "%.3f / %.2f" % _err(X, X_true)
+            if m == "kronecker":
+                print(f"| {n} | {m} | {t_ours * 1e3:.2f} | - | - | {ours} | - |")
+                continue
+            t_cv = _median_time(lambda m=m: opencv_hand_eye(P, C, cfg, m), repeat)
+            theirs = "%.3f / %.2f" % _err(opencv_hand_eye(P, C, cfg, m), X_true)
+            print(f"| {n} | {m} | {t_ours * 1e3:.2f} | {t_cv * 1e3:.2f} | {t_ours / t_cv:.2f} | {ours} | {theirs} |")
+    print()
+
+
+def bench_4dof() -> None:
+    from handeye_cli.core.solve import VerticalConstraint, solve
+    from handeye_cli.core.solve.opencv import opencv_hand_eye
+
+    print("## 4-DOF eye-to-hand (sample scenario e2h_parallel4, 15 poses): error of base_T_cam\n")
+    print("| method | rotation error (deg) | translation error (mm) | z error (mm) |")
+    print("|---|---|---|---|")
+    a, X_true, _, constraints = _poses("e2h_parallel4", 15, seed=0)
+    P, C, cfg = a.base_T_flange, a.cam_T_target, a.configuration
+    X = solve(P, C, cfg, constraints=VerticalConstraint(**constraints)).X
+    rot, trans = _err(X, X_true)
+    print(f"| handeye kronecker + vertical correction | {rot:.3f} | {trans:.2f} | {1e3 * (X[2, 3] - X_true[2, 3]):.2f} |")
+    for m in ("tsai", "park", "horaud", "andreff", "daniilidis"):
+        try:
+            Xo = opencv_hand_eye(P, C, cfg, m)
+        except Exception as err:  # OpenCV throws on some degenerate inputs: that is the finding
+            print(f"| OpenCV {m} | raised: {type(err).__name__} | | |")
+            continue
+        if not np.all(np.isfinite(Xo)):
+            print(f"| OpenCV {m} | NaN | NaN | NaN |")
+            continue
+        rot, trans = _err(Xo, X_true)
+        print(f"| OpenCV {m} | {rot:.3f} | {trans:.2f} | {1e3 * (Xo[2, 3] - X_true[2, 3]):.2f} |")
+    print()
+
+
 def main() -> None:
     bench_startup()
+    bench_solvers()
+    bench_4dof()
     bench_render()
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handeye_cli.convert import camera_to_dict, scenario_from_dict, unknowns_to_dict
+from handeye_cli.convert import UNKNOWNS, camera_to_dict, scenario_from_dict, unknowns_to_dict
 from handeye_cli.core import se3
 from handeye_cli.core import simulate as sim
 from handeye_cli.model import Configuration, pose_to_dict, schema_id
@@ -283,16 +283,18 @@ def poseset_doc(s: SimulatedSession, provenance: dict) -> dict:
             }
         )
     common = _common(s)
-    doc = {
+    sc = ses.scenario
+    reference = {k: pose_to_dict(v) for k, v in zip(UNKNOWNS[sc.configuration], (sc.X, sc.Y), strict=True)}
+    return {
         "schema": schema_id("poseset"),
         "configuration": common.pop("configuration"),
         "dof": common["robot"]["dof"],
         **common,
-        "object_points_m": ses.scenario.board.object_points().tolist(),
+        "object_points_m": sc.board.object_points().tolist(),
         "frames": frames,
+        "reference": {**reference, "source": f"simulation ground truth (seed {s.seed})"},
         "provenance": provenance,
     }
-    return doc
 
 
 def objects_doc(s: SimulatedSession, provenance: dict) -> dict | None:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from handeye_cli.convert import UNKNOWNS, pose_with_matrix
-from handeye_cli.core.se3 import rotvec_from_matrix
+from handeye_cli.core.se3 import rotation_distance, rotvec_from_matrix
 from handeye_cli.core.solve import VerticalConstraint, loop_residuals, solve
 from handeye_cli.errors import HandeyeError, InputError
 from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict, schema_id
@@ -147,8 +147,24 @@ def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> d
         "pairs": options.pairs,
         **({"refinement": refinement["summary"]} if refinement else {}),
     }
+    if doc.get("reference"):
+        out["diagnostics"]["error_vs_reference"] = _reference_errors(doc["reference"], {x_key: X, y_key: Y})
     out["diagnostics"] = {k: v for k, v in out["diagnostics"].items() if v is not None}
     out["provenance"] = provenance
+    return out
+
+
+def _reference_errors(reference: dict, solved: dict[str, np.ndarray]) -> dict:
+    """Rotation and translation error of each solved transform against a given reference."""
+    out: dict = {"source": reference.get("source", "reference of the pose set")}
+    for key, T in solved.items():
+        if key in reference:
+            R = pose_from_dict(reference[key], f"reference.{key}")
+            out[key] = {
+                "rot_deg": float(np.rad2deg(rotation_distance(T[:3, :3], R[:3, :3]))),
+                "trans_mm": float(1e3 * np.linalg.norm(T[:3, 3] - R[:3, 3])),
+                "z_mm": float(1e3 * (T[2, 3] - R[2, 3])),
+            }
     return out
 
 
@@ -300,4 +316,11 @@ def summary(calibration: dict) -> str:
     d = calibration["diagnostics"]
     rms = f"{d['loop_rot_rms_deg']:.3f} deg, {d['loop_trans_rms_mm']:.2f} mm"
     lines.append(f"loop residual RMS: {rms} over {d['n_poses']} poses")
+    ref = d.get("error_vs_reference")
+    for key in UNKNOWNS[cfg] if ref else ():
+        if key in ref:
+            e = ref[key]
+            lines.append(
+                f"error vs {ref['source']}: {key} {e['rot_deg']:.3f} deg, {e['trans_mm']:.2f} mm (z {e['z_mm']:+.2f} mm)"
+            )
     return "\n".join(lines)
