@@ -222,7 +222,9 @@ def rotvec_from_quat_xyzw(q: np.ndarray) -> np.ndarray:
     s = np.linalg.norm(q[..., :3], axis=-1)
     angle = 2.0 * np.arctan2(s, q[..., 3])
     small = s < 1e-12
-    scale = np.where(small, 2.0 / np.where(q[..., 3] == 0, 1.0, q[..., 3]), angle / np.where(small, 1.0, s))
+    # near identity angle / s -> 2 / w; evaluate each branch only where it is safe
+    w_small = np.where(small, q[..., 3], 1.0)
+    scale = np.where(small, 2.0 / w_small, angle / np.where(small, 1.0, s))
     return q[..., :3] * scale[..., None]
 
 

@@ -21,14 +21,24 @@ def _files(root: Path) -> dict[str, bytes]:
 @pytest.mark.parametrize("session", sorted(SESSIONS))
 def test_sample_data_regenerates_bit_for_bit(tmp_path, session):
     output = SESSIONS[session]
-    args = ["simulate", str(SAMPLE / session / "scenario.yaml"), "-q", "--seed", "0", "-o", str(tmp_path / output)]
+    args = [
+        "simulate",
+        str(SAMPLE / session / "scenario.yaml"),
+        "-q",
+        "--seed",
+        "0",
+        "-o",
+        str(tmp_path / output),
+    ]
     result = run_cli(args)
     assert result.exit_code == 0, result.stderr
     committed = {n: b for n, b in _files(SAMPLE / session).items() if n != "scenario.yaml"}
     regenerated = _files(tmp_path)
     assert sorted(regenerated) == sorted(committed)
     changed = [n for n in committed if committed[n] != regenerated[n]]
-    assert not changed, f"{changed} differ from sample_data/{session}: run `make sample-data` and review the diff"
+    assert not changed, (
+        f"{changed} differ from sample_data/{session}: run `make sample-data` and review the diff"
+    )
 
 
 def test_sample_data_stays_small():

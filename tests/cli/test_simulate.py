@@ -196,3 +196,14 @@ def test_mcap_scenario_cut_in_the_middle_exits_2(tmp_path):
 def test_a_recording_must_be_mcap_or_a_folder(tmp_path, e2h_scenario):
     result = run_cli(["simulate", str(e2h_scenario), "-o", str(tmp_path / "rec.yaml")])
     assert result.exit_code == 2 and "a .mcap file or a folder" in result.stderr
+
+
+def test_scenario_from_stdin(tmp_path, e2h_scenario):
+    out = tmp_path / "poses.yaml"
+    args = ["simulate", "-", "--emit", "poseset", "-o", str(out), "--ground-truth", str(tmp_path / "gt.yaml"), "-q"]
+    result = run_cli(args, input=e2h_scenario.read_bytes())
+    assert result.exit_code == 0, result.stderr
+    doc = read_artefact(out, "poseset")
+    assert doc["provenance"]["inputs"] == {"stdin": doc["provenance"]["inputs"]["stdin"]}
+    assert doc["provenance"]["inputs"]["stdin"].startswith("sha256:")
+    assert doc["provenance"]["command"].startswith("handeye simulate - ")

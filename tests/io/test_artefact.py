@@ -133,11 +133,15 @@ def test_directory_instead_of_file(tmp_path):
         write(folder, yaml_codec.load((FIXTURES / "example.yaml").read_bytes(), "x"))
 
 
-@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root reads any file")
-def test_unreadable_file(tmp_path, doc):
+def test_unreadable_file(tmp_path, doc, monkeypatch):
     path = tmp_path / "secret.yaml"
     write(path, doc)
-    path.chmod(0)
+
+    def denied(self):
+        raise PermissionError(13, "Permission denied", str(self))
+
+    # chmod 0 does not stop root (CI runs as root): refuse the read the way the OS would
+    monkeypatch.setattr(Path, "read_bytes", denied)
     with pytest.raises(InputError, match="secret.yaml: not readable"):
         read(path)
 
