@@ -85,6 +85,8 @@ def check_output_path(path: Path) -> None:
 
 
 def _plain(value: object) -> object:
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
     if isinstance(value, Enum):
         return value.value
     if isinstance(value, Path):
@@ -118,6 +120,9 @@ def invocation(ctx: typer.Context, stage: str) -> tuple[list[str], dict]:
             argv.append(flag if value else max(p.secondary_opts, key=len))
         elif isinstance(value, bool):
             argv.extend([flag] if value else [])
+        elif isinstance(value, list):
+            for item in value:
+                argv.extend([flag, str(item)])
         elif value is not None:
             argv.extend([flag, str(value)])
     return argv, params

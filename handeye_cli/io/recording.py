@@ -42,6 +42,7 @@ import os
 import re
 import secrets
 import shutil
+import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -656,3 +657,36 @@ def read_recording_mcap(
                 f"{source}: no messages on topic '{topic}' for camera {camera_id} (present: {present})"
             )
     return manifest, list(cameras.values()), _iter_images(path), poses
+
+
+def read_manifest(path: str | os.PathLike[str]) -> dict | None:
+    """The ``recording`` manifest of one of our recordings (MCAP or folder), or None for others.
+
+    Our manifest carries what a ROS bag does not: the board, the
+    configuration and the constraints (e.g. the board height) that `detect`
+    passes on to `solve`. Only the manifest channel is read (through the
+    MCAP index), not the images.
+
+    Raises
+    ------
+    InputError
+        If a manifest is present but invalid.
+    """
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    target = Path(path)
+    if target.is_dir():
+        if not (target / "recording.yaml").is_file():
+            return None
+        return artefact.read_artefact(target / "recording.yaml", "recording")
+    if target.suffix.lower() != ".mcap" or not target.is_file():
+        return None
+    try:
+        with target.open("rb") as f:
+            for _, _, message in make_reader(f).iter_messages(topics=[MANIFEST_TOPIC]):
+                doc = json.loads(message.data)
+                return schema_mod.validate(doc, source=f"{target}: {MANIFEST_TOPIC}", kind="recording")
+    except (McapError, ValueError, OSError, struct.error) as err:
+        raise InputError(f"{target}: MCAP file is truncated or corrupt ({err})") from err
+    return None

@@ -541,6 +541,7 @@ def bundle_adjust(
         ftol=1e-12,
         xtol=1e-12,
         gtol=1e-12,
+        tr_options={"atol": 1e-12, "btol": 1e-12},
     )
     J = res.jac
     JtJ = (J.T @ J).toarray()

@@ -1,0 +1,185 @@
+"""Camera intrinsics in the forms recordings carry them (recordings.md, "CameraInfo", "Cameras and stereo").
+
+* ROS ``sensor_msgs/CameraInfo`` and ``foxglove.CameraCalibration`` messages
+  (fields ``k``/``K``, ``d``/``D``, ``p``/``P``, ``distortion_model``);
+* our ``cameras.yaml`` (``{cameras: [{camera_id, width_px, height_px, K, distortion_model, dist}]}``);
+* OpenCV FileStorage YAML/XML (``camera_matrix``, ``distortion_coefficients``,
+  ``image_width``, ``image_height``, as ``calibrateCamera`` samples write them);
+* ROS ``camera_info`` YAML (camera_calibration_parsers: ``camera_matrix: {rows, cols, data}``).
+
+``K``, ``d`` and the model belong to the raw image; a rectified image
+(``image_rect*`` topics) is described by ``P``'s left 3x3 with no distortion.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from handeye_cli.core.camera import CameraModel
+from handeye_cli.errors import InputError
+
+#: Distortion model names in ROS and Foxglove -> ours (``core/camera.py``).
+DISTORTION_MODELS = {
+    "plumb_bob": "plumb_bob",
+    "rational_polynomial": "rational_polynomial",
+    "equidistant": "equidistant",  # ROS's name for OpenCV's fisheye model
+    "kannala_brandt": "equidistant",  # Foxglove's name for the same model
+    "fisheye": "equidistant",
+    "none": "none",
+}
+
+
+def field(message: object, *names: str) -> object:
+    """The first of ``names`` present in a decoded message (a JSON dict, or a ROS / protobuf object)."""
+    for name in names:
+        if isinstance(message, dict):
+            if name in message:
+                return message[name]
+        elif hasattr(message, name):
+            return getattr(message, name)
+    raise KeyError(names[0])
+
+
+def _model(name: str, dist: np.ndarray, where: str) -> tuple[str, np.ndarray]:
+    if name == "" and dist.size == 0:  # an uncalibrated driver's default: no model, no coefficients
+        return "none", dist
+    if name not in DISTORTION_MODELS:
+        raise InputError(
+            f"{where}: distortion model {name!r} is not supported (supported: {', '.join(DISTORTION_MODELS)})"
+        )
+    ours = DISTORTION_MODELS[name]
+    if ours == "plumb_bob" and dist.size == 0:
+        return "none", dist
+    if ours == "rational_polynomial" and dist.size > 8 and not np.any(dist[8:]):
+        # some drivers publish OpenCV's 14-slot array with the thin-prism/tilt terms zero
+        dist = dist[:8]
+    return ours, dist
+
+
+def _build(camera_id: str, width: object, height: object, K: object, model: str, dist: object, where: str):
+    try:
+        return CameraModel(
+            camera_id=camera_id,
+            width_px=int(width),  # type: ignore[call-overload]
+            height_px=int(height),  # type: ignore[call-overload]
+            K=np.asarray(K, dtype=float).reshape(3, 3),
+            dist=np.asarray(dist, dtype=float).ravel(),
+            distortion_model=model,
+        )
+    except InputError as err:
+        raise InputError(f"{where}: {err}") from err
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{where}: malformed intrinsics ({err})") from err
+
+
+def camera_from_message(camera_id: str, message: object, *, rectified: bool, where: str) -> CameraModel:
+    """A camera from a ``CameraInfo`` / ``foxglove.CameraCalibration`` message.
+
+    Parameters
+    ----------
+    camera_id : str
+        ``cam0``, ...
+    message : dict or object
+        The decoded message.
+    rectified : bool
+        The image topic is rectified: use ``P``'s 3x3 and no distortion.
+    where : str
+        ``<file>: topic '<topic>'`` for messages.
+
+    Raises
+    ------
+    InputError
+        On an unknown distortion model or intrinsics ``CameraModel`` refuses.
+    """
+    try:
+        width, height = field(message, "width"), field(message, "height")
+        if rectified:
+            P = np.asarray(field(message, "p", "P"), dtype=float).reshape(3, 4)
+            return _build(camera_id, width, height, P[:, :3], "none", [], where)
+        K = field(message, "k", "K")
+        dist = np.asarray(field(message, "d", "D"), dtype=float).ravel()
+        name = str(field(message, "distortion_model"))
+    except (KeyError, TypeError, ValueError) as err:
+        raise InputError(f"{where}: calibration message lacks or mangles field {err}") from err
+    model, dist = _model(name, dist, where)
+    return _build(camera_id, width, height, K, model, dist, where)
+
+
+def cameras_from_ours(doc: dict, where: str) -> dict[str, CameraModel]:
+    """Cameras of our ``cameras.yaml`` (or a recording manifest's ``cameras``)."""
+    entries = doc.get("cameras")
+    if not isinstance(entries, list) or not entries:
+        raise InputError(f"{where}: expected a non-empty list under 'cameras'")
+    out = {}
+    for i, c in enumerate(entries):
+        at = f"{where}: cameras[{i}]"
+        if not isinstance(c, dict) or "camera_id" not in c:
+            raise InputError(f"{at}: expected a camera with camera_id")
+        name = str(c.get("distortion_model", "none"))
+        model, dist = _model(name, np.asarray(c.get("dist", []), dtype=float).ravel(), at)
+        out[c["camera_id"]] = _build(
+            c["camera_id"], c.get("width_px"), c.get("height_px"), c.get("K"), model, dist, at
+        )
+    return out
+
+
+def _ros_matrix(value: object, at: str) -> np.ndarray:
+    if isinstance(value, dict):
+        value = value.get("data")
+    try:
+        return np.asarray(value, dtype=float).ravel()
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{at}: expected numbers ({err})") from err
+
+
+def camera_from_ros_yaml(camera_id: str, doc: dict, where: str) -> CameraModel:
+    """A camera from a ROS ``camera_info`` YAML (camera_calibration_parsers layout)."""
+    dist = _ros_matrix(doc.get("distortion_coefficients", []), f"{where}: distortion_coefficients")
+    model, dist = _model(str(doc.get("distortion_model", "")), dist, where)
+    K = _ros_matrix(doc["camera_matrix"], f"{where}: camera_matrix")
+    return _build(camera_id, doc.get("image_width"), doc.get("image_height"), K, model, dist, where)
+
+
+def camera_from_opencv(camera_id: str, path: Path) -> CameraModel:
+    """A camera from OpenCV FileStorage (``camera_matrix`` / ``K``, ``distortion_coefficients`` / ``D``).
+
+    The model is the file's ``distortion_model`` entry when it has one (the
+    only way to mark ``cv2.fisheye`` results, whose 4 coefficients look like a
+    short ``plumb_bob``); otherwise 8 coefficients are ``rational_polynomial``
+    and 4 or 5 are ``plumb_bob``.
+    """
+    import cv2
+
+    where = str(path)
+    storage = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_FORMAT_AUTO)
+    try:
+        if not storage.isOpened():
+            raise InputError(f"{where}: not an OpenCV FileStorage file")
+
+        def node(*names: str):
+            for name in names:
+                n = storage.getNode(name)
+                if not n.empty():
+                    return n
+            return None
+
+        K_node = node("camera_matrix", "K", "cameraMatrix")
+        D_node = node("distortion_coefficients", "D", "dist_coeffs", "distCoeffs")
+        w_node, h_node = node("image_width", "width"), node("image_height", "height")
+        if K_node is None or w_node is None or h_node is None:
+            raise InputError(f"{where}: expected camera_matrix, image_width and image_height")
+        K = K_node.mat()
+        dist = np.zeros(0) if D_node is None or D_node.mat() is None else D_node.mat().ravel()
+        model_node = node("distortion_model")
+        name = (
+            model_node.string()
+            if model_node is not None
+            else {8: "rational_polynomial"}.get(dist.size, "plumb_bob")
+        )
+        width, height = w_node.real(), h_node.real()
+    finally:
+        storage.release()
+    model, dist = _model(name, np.asarray(dist, dtype=float), where)
+    return _build(camera_id, width, height, K, model, dist, where)

@@ -1,0 +1,227 @@
+"""`handeye detect`: recording in, detections document out.
+
+Frames are detected in a process pool in a bounded window (so memory stays
+bounded whatever the recording's size) and come back in recording order, so
+the output does not depend on the number of processes.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from handeye_cli.convert import camera_to_dict
+from handeye_cli.core.board import BoardSpec
+from handeye_cli.core.camera import CameraModel
+from handeye_cli.core.timematch import estimate_time_offset, match_poses
+from handeye_cli.errors import InputError, UnsolvableError
+from handeye_cli.model import pose_to_dict, schema_id
+
+
+@dataclass(frozen=True, kw_only=True)
+class DetectOptions:
+    """Tolerances, in the units of the command line's options."""
+
+    max_dt_ms: float = 10.0  # nearest robot sample to an image stamp
+    max_speed_mm_s: float = 2.0  # faster: taken while moving
+    max_speed_deg_s: float = 0.5
+    time_offset_ms: float | None = 0.0  # camera minus robot clock; None: estimate it
+    offset_search_ms: float = 200.0
+    sync_tol_ms: float = 5.0  # images of different cameras this close share a frame index
+    jobs: int = 1
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class _Task:
+    stamp_ns: int
+    camera_id: str
+    frame: object  # the reader's image frame: decoded in the worker
+
+
+def _detect_task(task: _Task, board: BoardSpec, camera: CameraModel) -> dict:
+    """Decode and detect one image (runs in a worker process)."""
+    from handeye_cli.core.detect import detect_board, normalise_image
+
+    try:
+        img = task.frame.decode()
+    except InputError as err:
+        return {"status": "failed", "reason": "decode_failed", "detail": str(err)}
+    if img.shape[:2] != (camera.height_px, camera.width_px):
+        return {
+            "status": "failed",
+            "reason": "wrong_image_size",
+            "detail": f"{img.shape[1]}x{img.shape[0]} px, camera info says {camera.width_px}x{camera.height_px}",
+        }
+    det = detect_board(normalise_image(img), board, camera)
+    out: dict = {"status": "ok" if det.ok else "failed"}
+    if not det.ok:
+        out["reason"] = det.reason
+        return out
+    out["corners_px"] = det.corners_px.tolist()
+    out["point_ids"] = [int(i) for i in det.point_ids]
+    out["cam_T_target"] = pose_to_dict(det.cam_T_target)
+    out["reproj_rms_px"] = float(det.reproj_rms_px)
+    out["cov_cam_T_target"] = det.cov_cam_T_target.tolist()
+    return out
+
+
+def _ordered(executor: Executor | None, fn: Callable, items: Iterable, window: int) -> Iterator:
+    """``map`` with at most ``window`` items in flight, results in input order."""
+    if executor is None:
+        yield from map(fn, items)
+        return
+    pending: deque[Future] = deque()
+    for item in items:
+        pending.append(executor.submit(fn, item))
+        if len(pending) >= window:
+            yield pending.popleft().result()
+    while pending:
+        yield pending.popleft().result()
+
+
+class _Bound:
+    """A picklable ``task -> result`` with the board and cameras bound."""
+
+    def __init__(self, board: BoardSpec, cameras: dict[str, CameraModel]):
+        self.board, self.cameras = board, cameras
+
+    def __call__(self, task: _Task) -> dict:
+        return _detect_task(task, self.board, self.cameras[task.camera_id])
+
+
+def _frame_indices(stamps_ns: list[int], tol_ns: int) -> list[int]:
+    """Images closer than ``tol_ns`` to the first of a group share its frame index."""
+    out, index, start = [], -1, None
+    for t in stamps_ns:
+        if start is None or t - start > tol_ns:
+            index, start = index + 1, t
+        out.append(index)
+    return out
+
+
+def run(
+    recording,
+    board: BoardSpec,
+    *,
+    options: DetectOptions,
+    provenance: dict,
+    configuration: str,
+    constraints: dict | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> dict:
+    """Detect the board in every image and pair it with the robot pose at its stamp.
+
+    Raises
+    ------
+    UnsolvableError
+        When no image holds the board with a robot pose (nothing to calibrate from).
+    """
+    cameras: dict[str, CameraModel] = dict(recording.cameras)
+    tasks = (_Task(stamp_ns=f.stamp_ns, camera_id=f.camera_id, frame=f) for f in recording.image_frames())
+    bound = _Bound(board, cameras)
+    stamps, cam_ids, results = [], [], []
+    executor = ProcessPoolExecutor(options.jobs) if options.jobs > 1 else None
+    try:
+        for task, result in zip_tasks(tasks, executor, bound, window=2 * max(options.jobs, 1)):
+            stamps.append(task.stamp_ns)
+            cam_ids.append(task.camera_id)
+            results.append(result)
+            if progress:
+                progress(1)
+    finally:
+        if executor is not None:
+            executor.shutdown()
+    if not results:
+        raise InputError("the recording holds no images")
+
+    robot_t, robot_P = recording.robot_poses()
+    offset_ns = _offset(options, stamps, cam_ids, results, robot_t, robot_P)
+    matched = match_poses(
+        np.asarray(stamps), robot_t, robot_P, max_dt_ns=int(options.max_dt_ms * 1e6), offset_ns=offset_ns
+    )
+    moving = matched.moving(options.max_speed_mm_s / 1e3, np.deg2rad(options.max_speed_deg_s))
+    indices = _frame_indices(stamps, int(options.sync_tol_ms * 1e6))
+    frames = []
+    for k, (t, cid, res) in enumerate(zip(stamps, cam_ids, results, strict=True)):
+        entry: dict = {"index": indices[k], "stamp_ns": int(t), "camera_id": cid, **res}
+        entry["robot_dt_ms"] = float(min(matched.dt_ns[k], 10**15) / 1e6)
+        entry["moving"] = bool(moving[k])
+        if matched.ok[k]:
+            entry["base_T_flange"] = pose_to_dict(matched.base_T_flange[k])
+        elif entry["status"] == "ok":
+            # never paired with the wrong pose: no robot sample within tolerance
+            entry["status"], entry["reason"] = "failed", "no_robot_pose"
+            entry["detail"] = f"nearest robot pose {matched.dt_ns[k] / 1e6:.1f} ms away (--max-dt-ms {options.max_dt_ms})"
+            entry.pop("cam_T_target", None)
+        frames.append(entry)
+    if not any(f["status"] == "ok" for f in frames):
+        reasons = sorted({f.get("reason", "") for f in frames})
+        raise UnsolvableError(f"no image has both the board and a robot pose (reasons: {', '.join(reasons)})")
+    doc = {
+        "schema": schema_id("detections"),
+        "configuration": configuration,
+        "cameras": [camera_to_dict(cameras[c]) for c in sorted(cameras)],
+        "board": board.to_dict(),
+    }
+    if constraints:
+        doc["constraints"] = constraints
+    doc["time_offset_ms"] = offset_ns / 1e6
+    doc["frames"] = frames
+    doc["provenance"] = provenance
+    return doc
+
+
+def zip_tasks(tasks: Iterable[_Task], executor, fn, window: int) -> Iterator[tuple[_Task, dict]]:
+    """Pairs of (task, result) in order; the tasks are consumed lazily."""
+    buffered: deque[_Task] = deque()
+
+    def remember() -> Iterator[_Task]:
+        for t in tasks:
+            buffered.append(t)
+            yield t
+
+    for result in _ordered(executor, fn, remember(), window):
+        yield buffered.popleft(), result
+
+
+def _offset(options: DetectOptions, stamps, cam_ids, results, robot_t, robot_P) -> int:
+    if options.time_offset_ms is not None:
+        return int(round(options.time_offset_ms * 1e6))
+    from handeye_cli.model import pose_from_dict
+
+    ref = sorted({c for c in cam_ids})[0]
+    keep = [k for k, (c, r) in enumerate(zip(cam_ids, results, strict=True)) if c == ref and r["status"] == "ok"]
+    if len(keep) < 3:
+        raise UnsolvableError("cannot estimate the time offset: fewer than 3 images with the board")
+    C = np.stack([pose_from_dict(results[k]["cam_T_target"], "cam_T_target") for k in keep])
+    search = int(options.offset_search_ms * 1e6)
+    offset, _, _ = estimate_time_offset(
+        np.asarray([stamps[k] for k in keep]), C, robot_t, robot_P, search_ns=search, step_ns=max(search // 50, 1)
+    )
+    return offset
+
+
+def summary(doc: dict) -> str:
+    """Per camera: images, detected, why the others failed, reprojection RMS."""
+    lines = []
+    for cam in doc["cameras"]:
+        cid = cam["camera_id"]
+        frames = [f for f in doc["frames"] if f["camera_id"] == cid]
+        ok = [f for f in frames if f["status"] == "ok"]
+        reasons: dict[str, int] = {}
+        for f in frames:
+            if f["status"] != "ok":
+                reasons[f["reason"]] = reasons.get(f["reason"], 0) + 1
+        moving = sum(f["moving"] for f in ok)
+        rms = np.sqrt(np.mean([f["reproj_rms_px"] ** 2 for f in ok])) if ok else float("nan")
+        failed = ", ".join(f"{n} {r}" for r, n in sorted(reasons.items())) or "none failed"
+        lines.append(
+            f"{cid}: {len(ok)}/{len(frames)} images with the board and a robot pose ({failed}); "
+            f"reprojection RMS {rms:.3f} px; {moving} taken while moving"
+        )
+    lines.append(f"time offset camera - robot: {doc['time_offset_ms']:.1f} ms")
+    return "\n".join(lines)
