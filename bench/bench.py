@@ -6,6 +6,7 @@ the claim, and they are measured on the machine that prints them.
 
 from __future__ import annotations
 
+import os
 import statistics
 import subprocess
 import sys
@@ -93,7 +94,9 @@ def _poses(scenario: str, n: int, seed: int):
 def _err(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     from handeye_cli.core import se3
 
-    return float(np.rad2deg(se3.rotation_distance(A[:3, :3], B[:3, :3]))), float(se3.translation_distance(A, B) * 1e3)
+    return float(np.rad2deg(se3.rotation_distance(A[:3, :3], B[:3, :3]))), float(
+        se3.translation_distance(A, B) * 1e3
+    )
 
 
 def bench_solvers() -> None:
@@ -103,22 +106,26 @@ def bench_solvers() -> None:
     methods = ("tsai", "park", "horaud", "andreff", "daniilidis")
     print("## Linear solvers, 6-DOF eye-in-hand (sample scenario eih_arm6_stereo, 0.3 px corners,")
     print("## 0.2 mm / 0.02 deg robot noise), per call, same pose pairs for both\n")
-    print("| poses | method | handeye (ms) | OpenCV (ms) | ratio | handeye X error (deg / mm) | OpenCV X error (deg / mm) |")
+    print(
+        "| poses | method | handeye (ms) | OpenCV (ms) | ratio | handeye X error (deg / mm) | OpenCV X error (deg / mm) |"
+    )
     print("|---|---|---|---|---|---|---|")
     for n in (10, 20, 50, 200):
         a, X_true, _, _ = _poses("eih_arm6_stereo", n, seed=n)
         P, C, cfg = a.base_T_flange, a.cam_T_target, a.configuration
         repeat = 20 if n <= 50 else 5
         for m in ("kronecker", *methods):
-            t_ours = _median_time(lambda m=m: solve(P, C, cfg, solver=m), repeat)
+            t_ours = _median_time(lambda m=m, P=P, C=C, cfg=cfg: solve(P, C, cfg, solver=m), repeat)
             X = solve(P, C, cfg, solver=m).X
-            ours = "%.3f / %.2f" % _err(X, X_true)
+            ours = "{:.3f} / {:.2f}".format(*_err(X, X_true))
             if m == "kronecker":
                 print(f"| {n} | {m} | {t_ours * 1e3:.2f} | - | - | {ours} | - |")
                 continue
-            t_cv = _median_time(lambda m=m: opencv_hand_eye(P, C, cfg, m), repeat)
-            theirs = "%.3f / %.2f" % _err(opencv_hand_eye(P, C, cfg, m), X_true)
-            print(f"| {n} | {m} | {t_ours * 1e3:.2f} | {t_cv * 1e3:.2f} | {t_ours / t_cv:.2f} | {ours} | {theirs} |")
+            t_cv = _median_time(lambda m=m, P=P, C=C, cfg=cfg: opencv_hand_eye(P, C, cfg, m), repeat)
+            theirs = "{:.3f} / {:.2f}".format(*_err(opencv_hand_eye(P, C, cfg, m), X_true))
+            print(
+                f"| {n} | {m} | {t_ours * 1e3:.2f} | {t_cv * 1e3:.2f} | {t_ours / t_cv:.2f} | {ours} | {theirs} |"
+            )
     print()
 
 
@@ -133,7 +140,9 @@ def bench_4dof() -> None:
     P, C, cfg = a.base_T_flange, a.cam_T_target, a.configuration
     X = solve(P, C, cfg, constraints=VerticalConstraint(**constraints)).X
     rot, trans = _err(X, X_true)
-    print(f"| handeye kronecker + vertical correction | {rot:.3f} | {trans:.2f} | {1e3 * (X[2, 3] - X_true[2, 3]):.2f} |")
+    print(
+        f"| handeye kronecker + vertical correction | {rot:.3f} | {trans:.2f} | {1e3 * (X[2, 3] - X_true[2, 3]):.2f} |"
+    )
     for m in ("tsai", "park", "horaud", "andreff", "daniilidis"):
         try:
             Xo = opencv_hand_eye(P, C, cfg, m)
@@ -148,10 +157,81 @@ def bench_4dof() -> None:
     print()
 
 
+def bench_detect() -> None:
+    import tempfile
+
+    import cv2
+
+    from handeye_cli.io.artefact import read_artefact
+    from handeye_cli.io.readers import open_recording
+    from handeye_cli.io.yaml_codec import dump
+
+    n = 20
+    doc = read_artefact(ROOT / "sample_data/eih_arm6_stereo/scenario.yaml", "scenario")
+    doc["robot"] = {**doc["robot"], "n_poses": n}
+    doc["cameras"] = doc["cameras"][:1]  # one 1280x960 camera
+    doc["board"] = {
+        "type": "chessboard",
+        "squares_x": 8,
+        "squares_y": 7,
+        "square_mm": 30.0,
+        "margin_mm": 20.0,
+    }
+    exe = str(Path(sys.executable).with_name("handeye"))
+    with tempfile.TemporaryDirectory() as tmp:
+        scen, rec = Path(tmp) / "scenario.yaml", Path(tmp) / "rec.mcap"
+        scen.write_bytes(dump(doc))
+        subprocess.run([exe, "simulate", str(scen), "-o", str(rec), "-q"], check=True)
+        rows = []
+        for jobs in (1, os.cpu_count() or 1):
+            out = Path(tmp) / f"det{jobs}.yaml"
+            # in a child of its own, so that its peak memory is the detect run's alone
+            probe = (
+                "import resource, subprocess, sys, time; t0 = time.perf_counter(); "
+                "subprocess.run(sys.argv[1:], check=True); "
+                "print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+            )
+            args = [
+                sys.executable,
+                "-c",
+                probe,
+                exe,
+                "detect",
+                str(rec),
+                "-o",
+                str(out),
+                "-j",
+                str(jobs),
+                "-q",
+            ]
+            seconds, peak_kb = subprocess.run(args, check=True, capture_output=True, text=True).stdout.split()
+            rows.append((f"handeye detect -j {jobs}", float(seconds), int(peak_kb) / 1024))
+        recording = open_recording(rec)
+        cam = recording.cameras["cam0"]
+        frames = [f.decode() for f in recording.image_frames()]
+        obj = np.array([[(i + 1) * 0.03, (j + 1) * 0.03, 0.0] for j in range(6) for i in range(7)])
+        t0 = time.perf_counter()
+        for img in frames:
+            found, corners = cv2.findChessboardCornersSB(img, (7, 6))
+            if found:
+                cv2.solvePnP(obj, corners, np.asarray(cam.K), np.asarray(cam.dist))
+        plain = time.perf_counter() - t0
+    print(f"## detect: {n} chessboard images, 1280x960 (one run each; handeye includes start-up, decoding,")
+    print("## board re-indexing, corner refinement, PnP covariance and writing the artefact)\n")
+    print("| what | time (s) | frames/s | peak memory (MB, largest process) |\n|---|---|---|---|")
+    for name, t, mb in rows:
+        print(f"| {name} | {t:.2f} | {n / t:.1f} | {mb:.0f} |")
+    print(
+        f"| plain loop: findChessboardCornersSB + solvePnP, decoded, 1 process | {plain:.2f} | {n / plain:.1f} | - |"
+    )
+    print()
+
+
 def main() -> None:
     bench_startup()
     bench_solvers()
     bench_4dof()
+    bench_detect()
     bench_render()
 
 

@@ -18,11 +18,13 @@ from handeye_cli.model import Configuration
 def detect(
     ctx: typer.Context,
     recording: Annotated[
-        Path, typer.Argument(help="ROS 2 bag (folder or .mcap), Foxglove MCAP, or a folder of images and poses.")
+        Path,
+        typer.Argument(help="ROS 2 bag (folder or .mcap), Foxglove MCAP, or a folder of images and poses."),
     ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Detections (.yaml/.mcap) or '-'.")],
     board: Annotated[
-        Path | None, typer.Option(help="Board spec YAML (type, squares_x, squares_y, square_mm, ...) [default: ours].")
+        Path | None,
+        typer.Option(help="Board spec YAML (type, squares_x, squares_y, square_mm, ...) [default: ours]."),
     ] = None,
     configuration: Annotated[
         Configuration | None, typer.Option(help="eye_in_hand or eye_to_hand [default: the recording's].")
@@ -30,23 +32,38 @@ def detect(
     image_topic: Annotated[
         list[str] | None, typer.Option(help="Image topic, once per camera; cam0 first [default: found].")
     ] = None,
-    base_frame: Annotated[str | None, typer.Option(help="tf frame of the robot base [default: found].")] = None,
-    flange_frame: Annotated[str | None, typer.Option(help="tf frame of the flange / tool [default: found].")] = None,
-    pose_topic: Annotated[str | None, typer.Option(help="PoseStamped topic of the flange [default: found].")] = None,
+    base_frame: Annotated[
+        str | None, typer.Option(help="tf frame of the robot base [default: found].")
+    ] = None,
+    flange_frame: Annotated[
+        str | None, typer.Option(help="tf frame of the flange / tool [default: found].")
+    ] = None,
+    pose_topic: Annotated[
+        str | None, typer.Option(help="PoseStamped topic of the flange [default: found].")
+    ] = None,
     static_tf: Annotated[
         Path | None, typer.Option(help="YAML list of fixed links {parent, child, translation_m, quat_xyzw}.")
     ] = None,
     pose_format: Annotated[
-        str | None, typer.Option(help="Controller pose preset of a folder's CSV (kuka, fanuc, abb, ur, scara, ...).")
+        str | None,
+        typer.Option(help="Controller pose preset of a folder's CSV (kuka, fanuc, abb, ur, scara, ...)."),
     ] = None,
-    max_dt_ms: Annotated[float, typer.Option(help="Nearest robot pose to an image stamp, at most, ms.")] = 10.0,
-    max_speed_mm_s: Annotated[float, typer.Option(help="Faster than this, the image was taken moving, mm/s.")] = 2.0,
-    max_speed_deg_s: Annotated[float, typer.Option(help="Turning faster than this is moving too, deg/s.")] = 0.5,
+    max_dt_ms: Annotated[
+        float, typer.Option(help="Nearest robot pose to an image stamp, at most, ms.")
+    ] = 10.0,
+    max_speed_mm_s: Annotated[
+        float, typer.Option(help="Faster than this, the image was taken moving, mm/s.")
+    ] = 2.0,
+    max_speed_deg_s: Annotated[
+        float, typer.Option(help="Turning faster than this is moving too, deg/s.")
+    ] = 0.5,
     time_offset_ms: Annotated[float, typer.Option(help="Camera clock minus robot clock, ms.")] = 0.0,
     estimate_time_offset: Annotated[
         bool, typer.Option(help="Estimate a constant camera-to-robot clock offset (needs turning motion).")
     ] = False,
-    sync_tol_ms: Annotated[float, typer.Option(help="Images of a rig this close in time form one frame, ms.")] = 5.0,
+    sync_tol_ms: Annotated[
+        float, typer.Option(help="Images of a rig this close in time form one frame, ms.")
+    ] = 5.0,
     jobs: Annotated[int, typer.Option("--jobs", "-j", help="Worker processes [default: all cores].")] = 0,
     config: ConfigFile = None,
     quiet: Quiet = False,
@@ -78,11 +95,19 @@ def detect(
         elif "board" in manifest:
             board_spec = board_from_dict(manifest["board"])
         else:
-            raise InputError(f"{recording}: the recording does not describe its board; pass --board board.yaml")
+            raise InputError(
+                f"{recording}: the recording does not describe its board; pass --board board.yaml"
+            )
         cfg = configuration.value if configuration else manifest.get("configuration")
         if cfg is None:
-            raise InputError(f"{recording}: the recording does not say eye_in_hand or eye_to_hand; pass --configuration")
-        links = _read_yaml(static_tf, "a list of links {parent, child, translation_m, quat_xyzw}") if static_tf else None
+            raise InputError(
+                f"{recording}: the recording does not say eye_in_hand or eye_to_hand; pass --configuration"
+            )
+        links = (
+            _read_yaml(static_tf, "a list of links {parent, child, translation_m, quat_xyzw}")
+            if static_tf
+            else None
+        )
         rec = open_recording(
             recording,
             image_topics=image_topic or None,

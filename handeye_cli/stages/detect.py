@@ -83,6 +83,13 @@ def _ordered(executor: Executor | None, fn: Callable, items: Iterable, window: i
         yield pending.popleft().result()
 
 
+def _one_thread() -> None:
+    """Worker start-up: the pool supplies the parallelism, so OpenCV's own threads would only contend."""
+    import cv2
+
+    cv2.setNumThreads(1)
+
+
 class _Bound:
     """A picklable ``task -> result`` with the board and cameras bound."""
 
@@ -124,7 +131,7 @@ def run(
     tasks = (_Task(stamp_ns=f.stamp_ns, camera_id=f.camera_id, frame=f) for f in recording.image_frames())
     bound = _Bound(board, cameras)
     stamps, cam_ids, results = [], [], []
-    executor = ProcessPoolExecutor(options.jobs) if options.jobs > 1 else None
+    executor = ProcessPoolExecutor(options.jobs, initializer=_one_thread) if options.jobs > 1 else None
     try:
         for task, result in zip_tasks(tasks, executor, bound, window=2 * max(options.jobs, 1)):
             stamps.append(task.stamp_ns)
@@ -155,7 +162,9 @@ def run(
         elif entry["status"] == "ok":
             # never paired with the wrong pose: no robot sample within tolerance
             entry["status"], entry["reason"] = "failed", "no_robot_pose"
-            entry["detail"] = f"nearest robot pose {matched.dt_ns[k] / 1e6:.1f} ms away (--max-dt-ms {options.max_dt_ms})"
+            entry["detail"] = (
+                f"nearest robot pose {matched.dt_ns[k] / 1e6:.1f} ms away (--max-dt-ms {options.max_dt_ms})"
+            )
             entry.pop("cam_T_target", None)
         frames.append(entry)
     if not any(f["status"] == "ok" for f in frames):
@@ -194,13 +203,20 @@ def _offset(options: DetectOptions, stamps, cam_ids, results, robot_t, robot_P) 
     from handeye_cli.model import pose_from_dict
 
     ref = sorted({c for c in cam_ids})[0]
-    keep = [k for k, (c, r) in enumerate(zip(cam_ids, results, strict=True)) if c == ref and r["status"] == "ok"]
+    keep = [
+        k for k, (c, r) in enumerate(zip(cam_ids, results, strict=True)) if c == ref and r["status"] == "ok"
+    ]
     if len(keep) < 3:
         raise UnsolvableError("cannot estimate the time offset: fewer than 3 images with the board")
     C = np.stack([pose_from_dict(results[k]["cam_T_target"], "cam_T_target") for k in keep])
     search = int(options.offset_search_ms * 1e6)
     offset, _, _ = estimate_time_offset(
-        np.asarray([stamps[k] for k in keep]), C, robot_t, robot_P, search_ns=search, step_ns=max(search // 50, 1)
+        np.asarray([stamps[k] for k in keep]),
+        C,
+        robot_t,
+        robot_P,
+        search_ns=search,
+        step_ns=max(search // 50, 1),
     )
     return offset
 

@@ -22,7 +22,11 @@ SAMPLE = Path(__file__).resolve().parents[2] / "sample_data"
 
 def _errors_vs_truth(det: dict, truth: dict) -> dict[str, np.ndarray]:
     """Per camera: (translation mm, rotation deg) of each detected board pose against the truth."""
-    true = {(f["stamp_ns"], c): pose_from_dict(p, "truth") for f in truth["frames"] for c, p in f["cam_T_target"].items()}
+    true = {
+        (f["stamp_ns"], c): pose_from_dict(p, "truth")
+        for f in truth["frames"]
+        for c, p in f["cam_T_target"].items()
+    }
     out: dict[str, list] = {}
     for f in det["frames"]:
         assert f["status"] == "ok", f
@@ -36,7 +40,12 @@ def _errors_vs_truth(det: dict, truth: dict) -> dict[str, np.ndarray]:
     ("session", "recording", "truth", "limits"),
     [
         # Kinect-like: colour 1920x1080 at ~0.8 m (squares ~30 px), IR 512x424 (squares ~11 px)
-        ("e2h_parallel4", "session.mcap", "session.ground_truth.yaml", {"cam0": (0.2, 0.03), "cam1": (2.0, 0.3)}),
+        (
+            "e2h_parallel4",
+            "session.mcap",
+            "session.ground_truth.yaml",
+            {"cam0": (0.2, 0.03), "cam1": (2.0, 0.3)},
+        ),
         # binocular 1280x960 at 0.5-0.7 m, ChArUco
         ("eih_arm6_stereo", "session", "session/ground_truth.yaml", {"cam0": (0.5, 0.1), "cam1": (0.5, 0.1)}),
     ],
@@ -53,7 +62,10 @@ def test_sample_sessions_every_frame_detected_within_the_noise(tmp_path, session
         assert errors[cam][:, 0].max() < mm and errors[cam][:, 1].max() < deg, (cam, errors[cam].max(axis=0))
     # the detected board pose comes with its covariance, and the corners for the refinement
     f = det["frames"][0]
-    assert len(f["corners_px"]) == len(f["point_ids"]) >= 24 and np.asarray(f["cov_cam_T_target"]).shape == (6, 6)
+    assert len(f["corners_px"]) == len(f["point_ids"]) >= 24 and np.asarray(f["cov_cam_T_target"]).shape == (
+        6,
+        6,
+    )
 
 
 # --- one small session, three ways: a ROS 2 bag (rosbags), our Foxglove MCAP, our folder ------------
@@ -95,7 +107,11 @@ def _bag(path: Path, doc: dict, sess, *, extra_images=()) -> None:
 
 
 def _corners_by_frame(det: dict) -> dict:
-    return {(f["stamp_ns"], f["camera_id"]): np.asarray(f["corners_px"]) for f in det["frames"] if f["status"] == "ok"}
+    return {
+        (f["stamp_ns"], f["camera_id"]): np.asarray(f["corners_px"])
+        for f in det["frames"]
+        if f["status"] == "ok"
+    }
 
 
 def test_bag_mcap_and_folder_give_the_same_detections(tmp_path, session):

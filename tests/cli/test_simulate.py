@@ -200,7 +200,17 @@ def test_a_recording_must_be_mcap_or_a_folder(tmp_path, e2h_scenario):
 
 def test_scenario_from_stdin(tmp_path, e2h_scenario):
     out = tmp_path / "poses.yaml"
-    args = ["simulate", "-", "--emit", "poseset", "-o", str(out), "--ground-truth", str(tmp_path / "gt.yaml"), "-q"]
+    args = [
+        "simulate",
+        "-",
+        "--emit",
+        "poseset",
+        "-o",
+        str(out),
+        "--ground-truth",
+        str(tmp_path / "gt.yaml"),
+        "-q",
+    ]
     result = run_cli(args, input=e2h_scenario.read_bytes())
     assert result.exit_code == 0, result.stderr
     doc = read_artefact(out, "poseset")
