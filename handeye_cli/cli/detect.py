@@ -136,6 +136,7 @@ def detect(
                 provenance=prov,
                 configuration=cfg,
                 constraints=manifest.get("constraints"),
+                known_cameras=manifest.get("cameras"),
                 progress=advance,
             )
         write_artefact(output, doc)

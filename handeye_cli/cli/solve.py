@@ -35,6 +35,14 @@ class Loss(StrEnum):
     cauchy = "cauchy"
 
 
+class Systematic(StrEnum):
+    none = "none"
+    scale = "scale"
+    affine = "affine"
+    yaw_scale = "yaw_scale"
+    scale_yaw_scale = "scale+yaw_scale"
+
+
 class Export(StrEnum):
     none = "none"
     ros = "ros"
@@ -76,8 +84,12 @@ def solve(
         bool | None, typer.Option("--target-flat/--target-not-flat", help="Board mounted flat on the flange.")
     ] = None,
     refine: Annotated[
-        bool, typer.Option("--refine/--no-refine", help="Nonlinear refinement with robot-pose corrections.")
-    ] = False,
+        bool | None,
+        typer.Option(
+            "--refine/--no-refine",
+            help="Nonlinear refinement with robot-pose corrections [default: on when the pose set has corners].",
+        ),
+    ] = None,
     robot_sigma_mm: Annotated[float, typer.Option(help="Robot accuracy, 1-sigma per axis, mm.")] = 0.2,
     robot_sigma_deg: Annotated[float, typer.Option(help="Robot accuracy, 1-sigma per axis, deg.")] = 0.02,
     cam_sigma_mm: Annotated[
@@ -87,6 +99,17 @@ def solve(
         float | None, typer.Option(help="Board pose accuracy, deg [default: from the linear residuals].")
     ] = None,
     loss: Annotated[Loss, typer.Option(help="Robust loss of the refinement.")] = Loss.linear,
+    corner_sigma_px: Annotated[
+        float | None,
+        typer.Option(help="Corner accuracy, 1-sigma per axis, px [default: from the PnP residuals]."),
+    ] = None,
+    estimate_rig: Annotated[
+        bool,
+        typer.Option(help="Estimate the rig's cam0_T_camK in the refinement instead of keeping it fixed."),
+    ] = False,
+    systematic: Annotated[
+        Systematic, typer.Option(help="Systematic robot error model estimated in the refinement.")
+    ] = Systematic.none,
     pairs: Annotated[Pairs, typer.Option(help="Motion pairs of the linear solvers.")] = Pairs.all,
     export: Annotated[
         Export, typer.Option(help="Also write a ROS 2 static-transform launch file.")
@@ -132,6 +155,9 @@ def solve(
             cam_sigma_mm=cam_sigma_mm,
             cam_sigma_deg=cam_sigma_deg,
             loss=loss.value,
+            corner_sigma_px=corner_sigma_px,
+            estimate_rig=estimate_rig,
+            systematic=systematic.value,
         )
         calib = stage.run(doc, source=str(poses), options=options, provenance=prov)
         write_artefact(output, calib)

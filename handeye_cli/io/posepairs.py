@@ -165,19 +165,27 @@ def poseset_from_csv(
     }
 
 
-def read_poses(path: Path, *, provenance: dict, configuration: Configuration | None = None) -> dict:
-    """A ``poseset`` from our artefact (YAML/MCAP), a YAML pose-pair table or a CSV table."""
-    from handeye_cli.io.artefact import read_artefact, read_bytes
+def read_poses(
+    path: Path,
+    *,
+    provenance: dict,
+    configuration: Configuration | None = None,
+    kinds: tuple[str, ...] = ("poseset",),
+) -> dict:
+    """Our artefact of one of ``kinds`` (YAML/MCAP), a YAML pose-pair table or a CSV table (as a pose set)."""
+    from handeye_cli.io.artefact import decode_artefact, read_bytes
     from handeye_cli.io.yaml_codec import load as load_yaml
 
     source = str(path)
+    data = read_bytes(path)
     if path.suffix.lower() == ".csv":
-        return poseset_from_csv(
-            read_bytes(path), source=source, provenance=provenance, configuration=configuration
-        )
-    if path.suffix.lower() in (".yaml", ".yml"):
-        data = read_bytes(path)
+        return poseset_from_csv(data, source=source, provenance=provenance, configuration=configuration)
+    if not data.startswith(b"\x89MCAP"):
         doc = load_yaml(data, source)
         if is_pose_pair_table(doc):
             return poseset_from_table(doc, source=source, provenance=provenance, configuration=configuration)
-    return read_artefact(path, "poseset")
+    doc = decode_artefact(data, source)
+    kind = doc["schema"].split("/")[1]
+    if kind not in kinds:
+        raise InputError(f"{source}: expected {' or '.join(kinds)}, got a {kind} artefact")
+    return doc

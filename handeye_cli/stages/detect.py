@@ -7,6 +7,7 @@ the output does not depend on the number of processes.
 
 from __future__ import annotations
 
+import multiprocessing
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
@@ -118,6 +119,7 @@ def run(
     provenance: dict,
     configuration: str,
     constraints: dict | None = None,
+    known_cameras: list[dict] | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> dict:
     """Detect the board in every image and pair it with the robot pose at its stamp.
@@ -131,7 +133,11 @@ def run(
     tasks = (_Task(stamp_ns=f.stamp_ns, camera_id=f.camera_id, frame=f) for f in recording.image_frames())
     bound = _Bound(board, cameras)
     stamps, cam_ids, results = [], [], []
-    executor = ProcessPoolExecutor(options.jobs, initializer=_one_thread) if options.jobs > 1 else None
+    executor = None
+    if options.jobs > 1:
+        # forkserver, not fork: forking a process whose OpenCV or BLAS threads hold a lock deadlocks
+        context = multiprocessing.get_context("forkserver")
+        executor = ProcessPoolExecutor(options.jobs, mp_context=context, initializer=_one_thread)
     try:
         for task, result in zip_tasks(tasks, executor, bound, window=2 * max(options.jobs, 1)):
             stamps.append(task.stamp_ns)
@@ -173,7 +179,7 @@ def run(
     doc = {
         "schema": schema_id("detections"),
         "configuration": configuration,
-        "cameras": [camera_to_dict(cameras[c]) for c in sorted(cameras)],
+        "cameras": _camera_entries(cameras, known_cameras or []),
         "board": board.to_dict(),
     }
     if constraints:
@@ -182,6 +188,20 @@ def run(
     doc["frames"] = frames
     doc["provenance"] = provenance
     return doc
+
+
+def _camera_entries(cameras: dict[str, CameraModel], known: list[dict]) -> list[dict]:
+    """The reader's intrinsics, with what the recording's manifest adds (rig transform, role, bit depth)."""
+    extra = {c["camera_id"]: c for c in known}
+    out = []
+    for cid in sorted(cameras):
+        more = extra.get(cid, {})
+        T = more.get("cam0_T_cam")
+        entry = camera_to_dict(cameras[cid], role=more.get("role"), bit_depth=more.get("bit_depth"))
+        if T is not None:
+            entry["cam0_T_cam"] = T
+        out.append(entry)
+    return out
 
 
 def zip_tasks(tasks: Iterable[_Task], executor, fn, window: int) -> Iterator[tuple[_Task, dict]]:

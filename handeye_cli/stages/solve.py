@@ -22,6 +22,10 @@ CONSTRAINT_OPTIONS = {
 }
 
 
+#: 1-sigma of a height given without one (a caliper or CAD number), m; reported where used.
+DEFAULT_HEIGHT_SIGMA_M = 0.0005
+
+
 @dataclass(frozen=True, kw_only=True)
 class SolveOptions:
     """What the user asked for; lengths in metres, angles in degrees as the CLI gives them."""
@@ -30,12 +34,15 @@ class SolveOptions:
     dof: int | None = None
     pairs: str = "all"
     constraints: dict | None = None  # overrides of the pose set's constraints, metres
-    refine: bool = False
+    refine: bool | None = None  # None: refine when the pose set has corners
     robot_sigma_mm: float = 0.2
     robot_sigma_deg: float = 0.02
     cam_sigma_mm: float | None = None
     cam_sigma_deg: float | None = None
     loss: str = "linear"
+    corner_sigma_px: float | None = None  # None: from the PnP residuals
+    estimate_rig: bool = False
+    systematic: str = "none"
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -77,6 +84,11 @@ def merged_constraints(doc: dict, overrides: dict | None) -> tuple[dict, dict]:
         if value is not None:
             merged[key] = value
             source[key] = CONSTRAINT_OPTIONS[key]
+    heights = ("target_height_m", "target_z_in_base_m", "camera_z_on_flange_m")
+    if "sigma_m" not in merged and any(k in merged for k in heights):
+        # a height needs its accuracy to enter the refinement and the uncertainty; say it was assumed
+        merged["sigma_m"] = DEFAULT_HEIGHT_SIGMA_M
+        source["sigma_m"] = f"default {DEFAULT_HEIGHT_SIGMA_M * 1e3:g} mm (--constraint-sigma-mm)"
     return merged, source
 
 
@@ -108,8 +120,17 @@ def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> d
             dof=dof,
             pairs=options.pairs,
         )
-        refinement = _refine_pose_pairs(arrays, result, options, constraint) if options.refine else None
+        with_corners = has_corners(doc)
+        refine = with_corners if options.refine is None else options.refine
+        if refine and with_corners:
+            refinement = _refine_corners(doc, source, arrays, result, options, constraint)
+        elif refine:
+            refinement = _refine_pose_pairs(arrays, result, options, constraint)
+        else:
+            refinement = None
     except HandeyeError as err:  # the maths knows no file names: say which input it was
+        if str(err).startswith(source):
+            raise
         raise type(err)(f"{source}: {err}") from err
     X, Y = (refinement["X"], refinement["Y"]) if refinement else (result.X, result.Y)
     diag = dict(result.diagnostics)
@@ -130,6 +151,8 @@ def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> d
         vc = dict(vc)
         if vc.get("source") in constraint_source:
             vc["given_by"] = constraint_source[vc["source"]]
+        if "sigma_m" in constraint_source:
+            vc["sigma_given_by"] = constraint_source["sigma_m"]
         out["vertical_correction"] = vc
     out["residuals"] = [
         {"index": i, "rot_deg": float(r), "trans_mm": float(t)}
@@ -139,12 +162,19 @@ def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> d
     out["uncertainty"] = _uncertainty(cfg, refinement, vc)
     if refinement is not None:
         out["robot_corrections"] = refinement["robot_corrections"]
+        if "reproj_rms_px" in refinement:
+            out["reproj_rms_px"] = refinement["reproj_rms_px"]
+    rig = None
+    if refinement is not None and "cam0_T_cams" in refinement and len(out.get("cameras", [])) > 1:
+        out["cameras"] = _rig_cameras(out["cameras"], refinement["cam0_T_cams"], options.estimate_rig)
+        rig = "estimated by the refinement" if options.estimate_rig else "given (fixed in the refinement)"
     out["diagnostics"] = {
         "raw_orthogonality": diag.get("raw_orthogonality"),
         "loop_rot_rms_deg": float(np.sqrt(np.mean(rot_deg**2))),
         "loop_trans_rms_mm": float(np.sqrt(np.mean(trans_mm**2))),
         "n_poses": len(arrays.indices),
         "pairs": options.pairs,
+        "rig": rig,
         **({"refinement": refinement["summary"]} if refinement else {}),
     }
     if doc.get("reference"):
@@ -258,6 +288,121 @@ def _refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constr
     return {"sigmas": sig, "robot_corrections": corrections, "summary": summary, "X": r.X, "Y": r.Y}
 
 
+def has_corners(doc: dict) -> bool:
+    """Corners, board points and intrinsics: what the reprojection refinement needs."""
+    return bool(
+        doc.get("object_points_m")
+        and doc.get("cameras")
+        and all("corners_px" in f["observations"][0] for f in doc["frames"])
+    )
+
+
+def _refine_corners(
+    doc: dict, source: str, arrays: PoseArrays, result, options: SolveOptions, constraint
+) -> dict:
+    """Reprojection refinement of every camera's corners with robot corrections (section 9)."""
+    from handeye_cli.convert import camera_from_dict
+    from handeye_cli.core.solve.bundle import bundle_adjust
+
+    cams = doc["cameras"]
+    index = {c["camera_id"]: k for k, c in enumerate(cams)}
+    cameras = [camera_from_dict(c) for c in cams]
+    cam0_T_cams = [np.eye(4)] + [
+        pose_from_dict(c["cam0_T_cam"], f"{source}: cameras[{k}].cam0_T_cam") if "cam0_T_cam" in c else None
+        for k, c in enumerate(cams[1:], start=1)
+    ]
+    if any(T is None for T in cam0_T_cams) and not options.estimate_rig:
+        missing = [c["camera_id"] for c, T in zip(cams, cam0_T_cams, strict=True) if T is None]
+        raise InputError(f"{source}: cameras {', '.join(missing)} have no cam0_T_cam; pass --estimate-rig")
+    observations = []
+    frames = [f for f in doc["frames"] if f["index"] in set(arrays.indices)]
+    for f in frames:
+        row: list = [None] * len(cams)
+        for o in f["observations"]:
+            if "corners_px" in o:
+                row[index[o["camera_id"]]] = {
+                    "corners_px": np.asarray(o["corners_px"], dtype=float),
+                    "point_ids": np.asarray(o["point_ids"], dtype=int),
+                }
+        observations.append(row)
+    r = bundle_adjust(
+        arrays.base_T_flange,
+        observations,
+        cameras,
+        np.asarray(doc["object_points_m"], dtype=float),
+        arrays.configuration,
+        robot_sigma_mm=options.robot_sigma_mm,
+        robot_sigma_deg=options.robot_sigma_deg,
+        corner_sigma_px=options.corner_sigma_px,
+        cam0_T_cams=None if options.estimate_rig else cam0_T_cams,
+        estimate_rig=options.estimate_rig,
+        X0=result.X,
+        Y0=result.Y,
+        dof=result.dof,
+        constraint=constraint,
+        systematic=options.systematic,
+        loss=options.loss,
+    )
+    x_key, y_key = UNKNOWNS[arrays.configuration]
+    corrections = [
+        {
+            "index": i,
+            "rot_deg": [float(v) for v in r.robot_correction_deg[k]],
+            "trans_mm": [float(v) for v in r.robot_correction_mm[k]],
+            "rot_sigma_deg": [float(v) for v in r.robot_correction_sigma_deg[k]],
+            "trans_sigma_mm": [float(v) for v in r.robot_correction_sigma_mm[k]],
+            "reproj_rms_px": float(r.reproj_rms_px_per_frame[k]),
+        }
+        for k, i in enumerate(arrays.indices)
+    ]
+    summary = {
+        "method": "reprojection refinement of every camera's corners with robot priors (handeye-math.md section 9)",
+        "corner_sigma_px": float(r.corner_sigma_px),
+        "corner_sigma_estimated": bool(r.corner_sigma_estimated),
+        "robot_sigma_deg": options.robot_sigma_deg,
+        "robot_sigma_mm": options.robot_sigma_mm,
+        "loss": options.loss,
+        "iterations": int(r.n_iterations),
+        "cost_before": float(r.cost_before),
+        "cost_after": float(r.cost_after),
+        "cameras": len(cams),
+        **{k: v for k, v in r.diagnostics.items() if isinstance(v, (int, float, str, bool))},
+    }
+    if r.systematic is not None and options.systematic != "none":
+        names = r.systematic.model.parameter_names
+        summary["systematic"] = {
+            "model": options.systematic,
+            "values": {n: float(v) for n, v in zip(names, r.systematic_values, strict=True)},
+            "sigmas": {
+                n: (None if np.isnan(v) else float(v))
+                for n, v in zip(names, r.systematic_sigmas, strict=True)
+            },
+            "unobservable": list(r.systematic.unobservable),
+        }
+    sig = [
+        {"name": x_key, "rot_sigma_deg": r.sigma_X_deg.tolist(), "trans_sigma_mm": r.sigma_X_mm.tolist()},
+        {"name": y_key, "rot_sigma_deg": r.sigma_Y_deg.tolist(), "trans_sigma_mm": r.sigma_Y_mm.tolist()},
+    ]
+    return {
+        "sigmas": sig,
+        "robot_corrections": corrections,
+        "summary": summary,
+        "X": r.X,
+        "Y": r.Y,
+        "reproj_rms_px": float(r.reproj_rms_px),
+        "cam0_T_cams": r.cam0_T_cams,
+    }
+
+
+def _rig_cameras(cameras: list[dict], cam0_T_cams, estimated: bool) -> list[dict]:
+    """The cameras with the rig's cam0_T_camK as refined, when it was estimated (recordings.md)."""
+    cams = [dict(c) for c in cameras]
+    if estimated:
+        for cam, T in zip(cams[1:], cam0_T_cams[1:], strict=True):
+            cam["cam0_T_cam"] = pose_to_dict(T)
+    return cams
+
+
 def ros_static_transform(calibration: dict, parent_frame: str, child_frame: str) -> str:
     """A ROS 2 launch file publishing the camera transform with tf2's static_transform_publisher."""
     cfg = Configuration(calibration["configuration"])
@@ -316,6 +461,9 @@ def summary(calibration: dict) -> str:
     d = calibration["diagnostics"]
     rms = f"{d['loop_rot_rms_deg']:.3f} deg, {d['loop_trans_rms_mm']:.2f} mm"
     lines.append(f"loop residual RMS: {rms} over {d['n_poses']} poses")
+    if "reproj_rms_px" in calibration:
+        n_cams = d.get("refinement", {}).get("cameras", 1)
+        lines.append(f"reprojection RMS: {calibration['reproj_rms_px']:.3f} px ({n_cams} camera(s), refined)")
     ref = d.get("error_vs_reference")
     for key in UNKNOWNS[cfg] if ref else ():
         if key in ref:

@@ -47,7 +47,7 @@ def test_noise_free_4dof_eye_to_hand_with_the_height_from_the_pose_set(tmp_path)
         constraints={"target_height_m": 0.04, "sigma_m": 1e-3},
     )
     out = tmp_path / "calib.yaml"
-    result = run_cli(["solve", str(poses), "-o", str(out)])
+    result = run_cli(["solve", str(poses), "-o", str(out), "--no-refine"])
     assert result.exit_code == 0, result.stderr
     calib = read_artefact(out, "calibration")
     assert calib["dof"] == 4 and calib["vertical_correction"]["applied"]
@@ -73,7 +73,7 @@ def test_4dof_without_a_height_exits_1_naming_the_option(tmp_path):
 def test_every_solver_6dof_eye_in_hand_through_the_cli(tmp_path, solver):
     poses, truth = _simulate_poseset(tmp_path, "eye_in_hand", "arm6", errors={"corner_noise_px": 0.0})
     out = tmp_path / "calib.yaml"
-    assert run_cli(["solve", str(poses), "-o", str(out), "--solver", solver, "-q"]).exit_code == 0
+    assert run_cli(["solve", str(poses), "-o", str(out), "--solver", solver, "--no-refine", "-q"]).exit_code == 0
     calib = read_artefact(out, "calibration")
     assert calib["solver"] == solver and calib["dof"] == 6
     for key in ("flange_T_cam", "base_T_target"):
@@ -112,7 +112,7 @@ def _table_from_poseset(poses_path, *, matrices: bool) -> dict:
 def test_pose_pair_yaml_and_csv_give_the_pose_sets_answer(tmp_path):
     poses, _ = _simulate_poseset(tmp_path, "eye_in_hand", "arm6")
     ref = tmp_path / "ref.yaml"
-    assert run_cli(["solve", str(poses), "-o", str(ref), "-q"]).exit_code == 0
+    assert run_cli(["solve", str(poses), "-o", str(ref), "--no-refine", "-q"]).exit_code == 0
     X_ref = pose_from_dict(read_artefact(ref, "calibration")["flange_T_cam"], "X")
 
     inputs = {}

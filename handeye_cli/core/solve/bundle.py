@@ -154,7 +154,7 @@ class _Views:
 
 
 def _rho(z: np.ndarray, loss: str) -> np.ndarray:
-    """scipy's robust loss of ``z = (r / f_scale)^2``."""
+    """Robust loss ``rho(z)`` of ``z = (r / f_scale)^2``, scipy's definitions."""
     if loss == "linear":
         return z
     if loss == "soft_l1":
@@ -162,6 +162,18 @@ def _rho(z: np.ndarray, loss: str) -> np.ndarray:
     if loss == "huber":
         return np.where(z <= 1.0, z, 2.0 * np.sqrt(z) - 1.0)
     return np.log1p(z)
+
+
+def _robust(r: np.ndarray, loss: str, f_scale: float) -> np.ndarray:
+    """``f sign(r) sqrt(rho((r / f)^2))``: residuals whose half sum of squares is the robust cost."""
+    if loss == "linear":
+        return r
+    return f_scale * np.sign(r) * np.sqrt(_rho((r / f_scale) ** 2, loss))
+
+
+def _cost(r: np.ndarray, loss: str, f_scale: float) -> float:
+    """``0.5 f_scale^2 sum rho((r / f_scale)^2)``, the cost scipy reports."""
+    return float(0.5 * f_scale**2 * np.sum(_rho((r / f_scale) ** 2, loss)))
 
 
 def _board_pose(camera: CameraModel, points: np.ndarray, uv: np.ndarray) -> np.ndarray:
@@ -195,7 +207,9 @@ def _read_views(
 ) -> list[list[tuple[np.ndarray, np.ndarray] | None]]:
     """Checked ``(points (n, 3) m, uv (n, 2) px)`` per frame and camera, or None."""
     if len(observations) != n_frames:
-        raise InputError(f"observations: expected one entry per robot pose ({n_frames}), got {len(observations)}")
+        raise InputError(
+            f"observations: expected one entry per robot pose ({n_frames}), got {len(observations)}"
+        )
     out = []
     for i, per_camera in enumerate(observations):
         if len(per_camera) != len(cameras):
@@ -223,15 +237,15 @@ def _read_views(
             if not np.all(np.isfinite(uv)):
                 raise InputError(f"{where}: corners_px has non-finite values")
             if uv.shape[0] < MIN_CORNERS:
-                raise InputError(f"{where}: {uv.shape[0]} corners, need at least {MIN_CORNERS}; drop the view")
+                raise InputError(
+                    f"{where}: {uv.shape[0]} corners, need at least {MIN_CORNERS}; drop the view"
+                )
             row.append((object_points[ids], uv))
         out.append(row)
     return out
 
 
-def _start_rig(
-    poses: list[list[np.ndarray | None]], n_cameras: int
-) -> tuple[np.ndarray, ...]:
+def _start_rig(poses: list[list[np.ndarray | None]], n_cameras: int) -> tuple[np.ndarray, ...]:
     """``cam0_T_camK`` averaged over the frames where cam0 and camK both see the board."""
     rig = [np.eye(4)]
     for k in range(1, n_cameras):
@@ -243,9 +257,7 @@ def _start_rig(
     return tuple(rig)
 
 
-def _height_residual(
-    X: np.ndarray, Y: np.ndarray, R_P0: np.ndarray, constraint: VerticalConstraint
-) -> float:
+def _height_residual(X: np.ndarray, Y: np.ndarray, R_P0: np.ndarray, constraint: VerticalConstraint) -> float:
     """Predicted minus given height, metres (handeye-math.md section 4)."""
     if constraint.target_height_m is not None:
         return float(R_P0[2] @ Y[:3, 3] - constraint.target_height_m)  # (R_P Y.t)_z, any pose
@@ -525,22 +537,21 @@ def bundle_adjust(
     x0 = np.zeros(n_par)
     x0[i_sys:i_rob] = z0
 
-    def cost(r: np.ndarray) -> float:
-        return float(0.5 * f_scale**2 * np.sum(_rho((r / f_scale) ** 2, loss)))
-
     reproj_start = np.concatenate(pixel_errors(x0))
-    cost_before = cost(residuals(x0))
+    cost_before = _cost(residuals(x0), loss, f_scale)
+    # The robust loss goes into the residual itself, r -> f sign(r) sqrt(rho((r / f)^2)), whose squares
+    # sum to the robust cost exactly, and scipy runs plain Gauss-Newton on it. scipy's own loss= applies
+    # Triggs' correction, which zeroes the curvature of every residual beyond f_scale (huber, cauchy);
+    # its lsmr trust-region steps then crawl (thousands of iterations measured here).
     res = least_squares(
-        residuals,
+        lambda p: _robust(residuals(p), loss, f_scale),
         x0,
         jac_sparsity=sparsity,
         method="trf",
-        loss=loss,
-        f_scale=f_scale,
         x_scale=x_scale,
-        ftol=1e-12,
-        xtol=1e-12,
-        gtol=1e-12,
+        ftol=1e-10,
+        xtol=1e-10,
+        gtol=1e-10,
         tr_options={"atol": 1e-12, "btol": 1e-12},
     )
     J = res.jac
@@ -613,7 +624,7 @@ def bundle_adjust(
             "nfev": int(res.nfev),
             "status": int(res.status),
             "message": str(res.message),
-            "chi2_per_dof": float(2 * res.cost / m) if m > 0 else float("nan"),
+            "chi2_per_dof": float(np.sum(residuals(res.x) ** 2) / m) if m > 0 else float("nan"),
             "loss": loss,
             "f_scale": float(f_scale),
             "reproj_rms_px_start": float(np.sqrt(np.mean(np.sum(reproj_start**2, axis=1)))),

@@ -149,7 +149,9 @@ def systematic_model(name: str, dof: int) -> SystematicModel:
     if name not in SYSTEMATIC_MODELS:
         raise InputError(f"systematic: expected one of {', '.join(SYSTEMATIC_MODELS)}, got {name!r}")
     if "yaw_scale" in name and dof != 4:
-        raise InputError(f"systematic {name!r}: a yaw scale applies to 4-DOF robots only; use scale or affine")
+        raise InputError(
+            f"systematic {name!r}: a yaw scale applies to 4-DOF robots only; use scale or affine"
+        )
     return SystematicModel(name=name, parameter_names=_PARAMETERS[name])
 
 

@@ -1,0 +1,112 @@
+"""`handeye evaluate CALIBRATION POSES -o REPORT`: errors, cross-validation, solver comparison, plots."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from handeye_cli.cli._common import ConfigFile, Quiet, Seed, check_output_path, invocation, log, stage_errors
+from handeye_cli.cli.app import app
+
+
+@app.command(
+    short_help="Evaluate a calibration on a pose set. e.g. handeye evaluate calib.yaml poses.yaml -o report.yaml"
+)
+def evaluate(
+    ctx: typer.Context,
+    calibration: Annotated[Path, typer.Argument(help="Calibration (.yaml/.mcap) from `handeye solve`.")],
+    poses: Annotated[
+        Path, typer.Argument(help="Pose set (.yaml/.mcap), pose-pair table (.yaml/.csv) or '-'.")
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Report (.yaml/.mcap) or '-'.")],
+    ground_truth: Annotated[
+        Path | None,
+        typer.Option(
+            help="Ground truth (.yaml/.mcap) to measure errors against [default: the poses' reference]."
+        ),
+    ] = None,
+    cv: Annotated[str, typer.Option("--cv", help="Cross-validation: loo, kfold:K or none.")] = "loo",
+    solvers: Annotated[
+        str, typer.Option(help="Solvers to compare on the same poses, comma-separated, or all or none.")
+    ] = "none",
+    markdown: Annotated[
+        Path | None, typer.Option(help="Markdown report [default: OUTPUT with .md; none for '-o -'].")
+    ] = None,
+    plots: Annotated[
+        Path | None,
+        typer.Option(help="Directory of the PNG plots [default: OUTPUT's directory; none for '-o -']."),
+    ] = None,
+    no_markdown: Annotated[bool, typer.Option("--no-markdown", help="Write no Markdown report.")] = False,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Draw no plots.")] = False,
+    poses_curve: Annotated[
+        bool,
+        typer.Option(
+            "--poses-curve/--no-poses-curve",
+            help="Solve on growing numbers of poses for the error-against-poses curve and plot.",
+        ),
+    ] = True,
+    seed: Seed = 0,
+    config: ConfigFile = None,
+    quiet: Quiet = False,
+) -> None:
+    """Measure a calibration on a pose set: loop residuals, reprojection RMS through the chain,
+    repeat positioning error, errors against a known answer, cross-validation naming poses that
+    stand out, and a comparison of solvers (printed as a table, with time).
+
+    Example: handeye evaluate calib.yaml poses.yaml -o report.yaml --solvers all --cv kfold:5
+    """
+    with stage_errors("evaluate"):
+        from handeye_cli.errors import InputError
+        from handeye_cli.io.artefact import atomic_write_bytes, make_provenance, read_artefact, write_artefact
+        from handeye_cli.io.plots import PLOTS
+        from handeye_cli.io.posepairs import read_poses
+        from handeye_cli.model import Configuration
+        from handeye_cli.stages import evaluate as stage
+
+        check_output_path(output)
+        to_stdout = str(output) == "-"
+        md_path = None if no_markdown else markdown or (None if to_stdout else output.with_suffix(".md"))
+        plot_dir = None if no_plots else plots or (None if to_stdout else output.resolve().parent)
+        if md_path is not None:
+            check_output_path(md_path)
+        if plot_dir is not None and not plot_dir.is_dir():
+            raise InputError(f"--plots {plot_dir}: not a directory; create it first")
+        options = stage.EvaluateOptions(
+            cv=cv, solvers=stage.parse_solvers(solvers), seed=seed, curve=poses_curve
+        )
+        argv, params = invocation(ctx, "evaluate")
+        inputs = {str(p): p for p in (calibration, poses, ground_truth) if p is not None}
+        prov = make_provenance(argv, params, inputs)
+        calib = read_artefact(calibration, "calibration")
+        # a CSV table does not say its configuration: the calibration's is the one meant
+        csv_cfg = Configuration(calib["configuration"]) if poses.suffix.lower() == ".csv" else None
+        doc = read_poses(poses, provenance=prov, configuration=csv_cfg)
+        truth = None if ground_truth is None else read_artefact(ground_truth, "ground_truth")
+        names = {"calibration": calibration.name, "poses": poses.name}
+        if ground_truth is not None:
+            names["ground_truth"] = ground_truth.name
+        prefix = "report" if to_stdout else output.stem
+        drawn = [k for k in PLOTS if poses_curve or k != "convergence"]
+        plot_names = {} if plot_dir is None else {k: f"{prefix}_{k}.png" for k in drawn}
+        result = stage.run(
+            calib, doc, names=names, options=options, provenance=prov, ground_truth=truth,
+            plots=tuple(plot_names.values()),
+        )  # fmt: skip
+        if plot_dir is not None:
+            from handeye_cli.io.plots import report_figures
+
+            for key, png in report_figures(result.report, result.scene).items():
+                atomic_write_bytes(plot_dir / plot_names[key], png)
+        write_artefact(output, result.report)
+        if md_path is not None:
+            links = {
+                k: Path(os.path.relpath(plot_dir / name, md_path.resolve().parent)).as_posix()
+                for k, name in plot_names.items()
+            }
+            atomic_write_bytes(md_path, stage.markdown(result.report, result.timings_s, links).encode())
+        if result.report.get("comparison"):
+            log(stage.comparison_table(result.report, result.timings_s), quiet)
+        log(stage.summary(result.report), quiet)

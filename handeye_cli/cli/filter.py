@@ -1,0 +1,89 @@
+"""`handeye filter DETECTIONS -o POSES`: keep only the frames and motions that determine the answer."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from handeye_cli.cli._common import ConfigFile, Quiet, Seed, check_output_path, invocation, log, stage_errors
+from handeye_cli.cli.app import app
+from handeye_cli.model import Configuration
+
+
+@app.command("filter", short_help="Drop bad frames and motions. e.g. handeye filter det.yaml -o poses.yaml")
+def filter_(
+    ctx: typer.Context,
+    detections: Annotated[
+        Path, typer.Argument(help="Detections, a pose set, or a pose-pair table (.yaml/.mcap/.csv) or '-'.")
+    ],
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Pose set for `solve` (.yaml/.mcap) or '-'.")
+    ],
+    configuration: Annotated[
+        Configuration | None,
+        typer.Option(help="eye_in_hand or eye_to_hand, when the input does not say (CSV)."),
+    ] = None,
+    dof: Annotated[int | None, typer.Option(help="Robot DOF, 6 or 4 [default: found from the data].")] = None,
+    max_reproj_px: Annotated[
+        float, typer.Option(help="Drop board poses that fit their corners worse, px.")
+    ] = 1.0,
+    keep_moving: Annotated[bool, typer.Option(help="Keep images taken while the robot moved.")] = False,
+    angle_tol_deg: Annotated[
+        float, typer.Option(help="Screw invariant: robot and camera rotation angles agree within, deg.")
+    ] = 0.5,
+    pitch_tol_mm: Annotated[
+        float, typer.Option(help="Screw invariant: translations along the screw axis agree within, mm.")
+    ] = 2.0,
+    min_inliers: Annotated[int, typer.Option(help="RANSAC needs at least this many consistent frames.")] = 6,
+    ransac: Annotated[bool, typer.Option("--ransac/--no-ransac", help="Remove inconsistent frames.")] = True,
+    convention_check: Annotated[
+        bool,
+        typer.Option(
+            "--convention-check/--no-convention-check",
+            help="Stop (exit 2) when inverted poses or mm-for-m fit better.",
+        ),
+    ] = True,
+    max_poses: Annotated[
+        int | None, typer.Option(help="Keep the N poses that condition the problem best (not the first N).")
+    ] = None,
+    seed: Seed = 0,
+    config: ConfigFile = None,
+    quiet: Quiet = False,
+) -> None:
+    """Drop failed, badly fitting and moving frames, then inconsistent motions; check solvability.
+
+    Each frame dropped is listed with its reason. The robot type is found from
+    the data (all rotations about one axis: 4-DOF) and stated; a pose set
+    whose conventions look wrong (robot or camera poses inverted, mm for m)
+    stops with exit 2 naming the likely mistake.
+
+    Example: handeye filter detections.yaml -o poses.yaml --max-poses 15
+    """
+    with stage_errors("filter"):
+        from handeye_cli.io.artefact import make_provenance, write_artefact
+        from handeye_cli.io.posepairs import read_poses
+        from handeye_cli.stages import filter as stage
+
+        check_output_path(output)
+        argv, params = invocation(ctx, "filter")
+        prov = make_provenance(argv, params, {str(detections): detections})
+        doc = read_poses(
+            detections, provenance=prov, configuration=configuration, kinds=("detections", "poseset")
+        )
+        options = stage.FilterOptions(
+            max_reproj_px=max_reproj_px,
+            keep_moving=keep_moving,
+            angle_tol_deg=angle_tol_deg,
+            pitch_tol_mm=pitch_tol_mm,
+            min_inliers=min_inliers,
+            ransac=ransac,
+            conventions=convention_check,
+            max_poses=max_poses,
+            dof=dof,
+            seed=seed,
+        )
+        poses = stage.run(doc, source=str(detections), options=options, provenance=prov)
+        write_artefact(output, poses)
+        log(stage.summary(poses), quiet)
