@@ -29,17 +29,9 @@ bench: venv
 	$(BIN)/python bench/bench.py
 
 # The demo works on copies in $(OUT)/ and never touches sample_data/.
-# Until `detect` reads the recorded images, the pose set comes from the same scenario and seed
-# as the recording, at the pose level (corners with 0.3 px noise, PnP).
+# The whole pipeline on both sample sessions: detect, filter, solve, evaluate, grasp.
 demo: venv
-	@mkdir -p $(OUT)
-	$(BIN)/handeye --version
-	@for s in e2h_parallel4 eih_arm6_stereo; do \
-	  echo "== $$s: simulate the pose set, solve, refine"; \
-	  $(BIN)/handeye simulate sample_data/$$s/scenario.yaml --emit poseset --seed $(SEED) -q \
-	      -o $(OUT)/$$s.poses.yaml --ground-truth $(OUT)/$$s.truth.yaml || exit 1; \
-	  $(BIN)/handeye solve $(OUT)/$$s.poses.yaml -o $(OUT)/$$s.calib.yaml --refine --export ros || exit 1; \
-	done
+	HANDEYE=$(BIN)/handeye bash scripts/demo.sh $(OUT)
 
 # Regenerates sample_data/ bit for bit (same seed, pinned environment).
 sample-data: venv

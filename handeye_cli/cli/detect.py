@@ -137,6 +137,7 @@ def detect(
                 configuration=cfg,
                 constraints=manifest.get("constraints"),
                 known_cameras=manifest.get("cameras"),
+                robot=manifest.get("robot"),
                 progress=advance,
             )
         write_artefact(output, doc)

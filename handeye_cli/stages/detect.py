@@ -120,6 +120,7 @@ def run(
     configuration: str,
     constraints: dict | None = None,
     known_cameras: list[dict] | None = None,
+    robot: dict | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> dict:
     """Detect the board in every image and pair it with the robot pose at its stamp.
@@ -179,6 +180,7 @@ def run(
     doc = {
         "schema": schema_id("detections"),
         "configuration": configuration,
+        **({"robot": robot} if robot else {}),
         "cameras": _camera_entries(cameras, known_cameras or []),
         "board": board.to_dict(),
     }

@@ -214,6 +214,12 @@ def _loop_residual(
     return log.ravel()
 
 
+def _column_space(J: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the column space of ``J``, shape (rows, rank), rank cut at ``XY_RANK_RTOL``."""
+    U, sv, _ = np.linalg.svd(J / np.linalg.norm(J, axis=0), full_matrices=False)
+    return U[:, sv > XY_RANK_RTOL * sv[0]]
+
+
 def _describe(direction: np.ndarray, model: SystematicModel, base_T_flange: np.ndarray) -> str:
     """Words for an unobservable parameter direction (unit vector in parameter space)."""
     j = int(np.argmax(np.abs(direction)))
@@ -293,47 +299,39 @@ def analyse_systematic(
             cols.append((residual(theta + step, X0, Y0) - residual(theta - step, X0, Y0)) / (2 * FD_STEP))
         return np.stack(cols, axis=1)
 
-    theta0 = np.zeros(12 + n_par)
-    J = jacobian(theta0, X, Y)
-    J_xy, J_s = J[:, :12], J[:, 12:]
-    U, s_xy, _ = np.linalg.svd(J_xy / np.linalg.norm(J_xy, axis=0), full_matrices=False)
-    Q = U[:, s_xy > XY_RANK_RTOL * s_xy[0]]
-    J_perp = J_s - Q @ (Q.T @ J_s)
-    D = np.linalg.norm(J_s, axis=0)
+    J = jacobian(np.zeros(12 + n_par), X, Y)
+    Q = _column_space(J[:, :12])
+    J_perp = J[:, 12:] - Q @ (Q.T @ J[:, 12:])  # what X and Y cannot absorb (Schur complement)
+    D = np.linalg.norm(J[:, 12:], axis=0)
     D = np.where(D > 0, D, 1.0)
     _, rel_sv, Vt = np.linalg.svd(J_perp / D, full_matrices=False)
     abs_sv = np.linalg.svd(J_perp, compute_uv=False)
     keep = rel_sv > OBSERVABLE_RTOL
     basis = Vt[keep].T / D[:, None]
     unobs = Vt[~keep].T  # normalised coordinates, orthonormal columns
-    words = []
-    for v in unobs.T:
-        direction = v / D
-        words.append(_describe(direction / np.linalg.norm(direction), model, P))
-    observable = np.sum(unobs**2, axis=1) < 0.99 if unobs.size else np.ones(n_par, dtype=bool)
+    words = [_describe(v / D / np.linalg.norm(v / D), model, P) for v in unobs.T]
+    observable = np.sum(unobs**2, axis=1) < 0.99
 
     X1, Y1, z = np.asarray(X, dtype=float), np.asarray(Y, dtype=float), np.zeros(basis.shape[1])
     for _ in range(n_passes):
         theta = np.concatenate([np.zeros(12), basis @ z])
-        r = residual(theta, X1, Y1)
-        J = jacobian(theta, X1, Y1)
-        M = np.hstack([J[:, :12], J[:, 12:] @ basis])
-        step = np.linalg.lstsq(M, -r, rcond=None)[0]
+        M = np.hstack([(J := jacobian(theta, X1, Y1))[:, :12], J[:, 12:] @ basis])
+        norms = np.linalg.norm(M, axis=0)
+        # the 4-DOF height (section 4) is in the null space of M: keep its start, never step along it
+        step = np.linalg.lstsq(M / norms, -residual(theta, X1, Y1), rcond=XY_RANK_RTOL)[0] / norms
         X1, Y1 = _perturb(X1, step[:6]), _perturb(Y1, step[6:12])
         z = z + step[12:]
     theta = np.concatenate([np.zeros(12), basis @ z])
     r = residual(theta, X1, Y1)
     J = jacobian(theta, X1, Y1)
-    M = np.hstack([J[:, :12], J[:, 12:] @ basis])
-    dof_resid = max(r.size - np.linalg.matrix_rank(M / np.linalg.norm(M, axis=0), tol=XY_RANK_RTOL), 1)
-    U, s_xy, _ = np.linalg.svd(J[:, :12] / np.linalg.norm(J[:, :12], axis=0), full_matrices=False)
-    Q = U[:, s_xy > XY_RANK_RTOL * s_xy[0]]
+    Q = _column_space(J[:, :12])
     J_perp_b = (J[:, 12:] - Q @ (Q.T @ J[:, 12:])) @ basis
     sigmas = np.full(n_par, np.nan)
     if basis.shape[1]:
-        cov_z = (r @ r / dof_resid) * np.linalg.inv(J_perp_b.T @ J_perp_b)
-        sd = np.sqrt(np.diag(basis @ cov_z @ basis.T))
-        sigmas = np.where(observable, sd, np.nan)
+        # unweighted rows: the variance comes from the scatter of the residual itself
+        variance = r @ r / max(r.size - Q.shape[1] - basis.shape[1], 1)
+        cov_z = variance * np.linalg.inv(J_perp_b.T @ J_perp_b)
+        sigmas = np.where(observable, np.sqrt(np.diag(basis @ cov_z @ basis.T)), np.nan)
     return SystematicAnalysis(
         model=model,
         X=X1,
