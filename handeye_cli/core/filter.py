@@ -426,6 +426,13 @@ def _outlier_reason(
     )
 
 
+#: A frame is an inlier within this many medians of the frames' loop residuals (see ransac_frames):
+#: the 99.9 % point of a one-dimensional Gaussian's magnitude, 4.9 medians, rounded up, since a
+#: board pose errs mostly in one direction (its tilt, or its depth) and the residual norm then
+#: has the tail of one dimension, not of three.
+LOOP_MEDIANS = 5.0
+
+
 def ransac_frames(
     base_T_flange: np.ndarray,
     cam_T_target: np.ndarray,
@@ -511,9 +518,11 @@ def ransac_frames(
     )
     consistent = _pair_matrix(checks.passed, checks.index_pairs, n, True)
 
+    tol = [angle_tol_deg, pitch_tol_mm]
+
     def score(fit: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         rot_deg, trans_mm = loop_residuals(fit[0], fit[1], P, C, configuration)
-        return np.maximum(rot_deg / angle_tol_deg, trans_mm / pitch_tol_mm), rot_deg, trans_mm
+        return np.maximum(rot_deg / tol[0], trans_mm / tol[1]), rot_deg, trans_mm
 
     best_cost, best_inliers = np.inf, None
     needed, drawn = iterations, 0
@@ -544,6 +553,13 @@ def ransac_frames(
         fit = _solve_chain(P[inliers], C[inliers], configuration, dof_used)
         if fit is None:
             break
+        result = score(fit)
+        # The loop residual of a good frame carries the whole chain's noise (a small camera far from
+        # the board errs by millimetres in depth): widen each tolerance to what the frames show,
+        # LOOP_MEDIANS medians over all frames (the median stands while outliers are fewer than
+        # half), never narrower than given.
+        tol[0] = max(angle_tol_deg, LOOP_MEDIANS * float(np.median(result[1])))
+        tol[1] = max(pitch_tol_mm, LOOP_MEDIANS * float(np.median(result[2])))
         result = score(fit)
         refit = result[0] <= 1.0
         if np.array_equal(refit, inliers) or refit.sum() < s:

@@ -229,12 +229,23 @@ def _glare(
 
 
 def detections_doc(s: SimulatedSession, provenance: dict) -> dict:
-    """Pose-level emission of a ``detections`` artefact (no images): what `detect` would write."""
+    """Pose-level emission of a ``detections`` artefact (no images): what `detect` would write.
+
+    The robot pose, its distance in time and whether the robot was moving come
+    from the controller's stream at each image stamp, as `detect` finds them
+    (with its default tolerances).
+    """
+    from handeye_cli.core.timematch import match_poses
+    from handeye_cli.stages.detect import DetectOptions
+
     rng = np.random.default_rng([s.seed, _STREAM_CORNERS])
     ses = s.session
+    tol = DetectOptions()
+    stamps = np.array([f.stamp_ns for f in ses.frames])
+    m = match_poses(stamps, ses.robot_stamps_ns, ses.robot_reported, max_dt_ns=int(tol.max_dt_ms * 1e6))
+    moving = m.moving(tol.max_speed_mm_s / 1e3, np.deg2rad(tol.max_speed_deg_s))
     frames = []
-    for f in ses.frames:
-        P = sim.reported_pose_at(ses, f.stamp_ns)
+    for k, f in enumerate(ses.frames):
         for cam in ses.scenario.cameras:
             obs = sim.observe_corners(ses, f, cam, rng)
             frames.append(
@@ -247,9 +258,9 @@ def detections_doc(s: SimulatedSession, provenance: dict) -> dict:
                     "point_ids": [int(i) for i in obs["point_ids"]],
                     "cam_T_target": pose_to_dict(obs["cam_T_target"]),
                     "reproj_rms_px": obs["reproj_rms_px"],
-                    "base_T_flange": pose_to_dict(P),
-                    "robot_dt_ms": 0.0,
-                    "moving": False,
+                    "base_T_flange": pose_to_dict(m.base_T_flange[k]),
+                    "robot_dt_ms": float(m.dt_ns[k] / 1e6),
+                    "moving": bool(moving[k]),
                 }
             )
     return {"schema": schema_id("detections"), **_common(s), "frames": frames, "provenance": provenance}
