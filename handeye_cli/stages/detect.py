@@ -174,6 +174,7 @@ def run(
             )
             entry.pop("cam_T_target", None)
         frames.append(entry)
+    _add_stereo(frames, cameras, known_cameras or [], board)
     if not any(f["status"] == "ok" for f in frames):
         reasons = sorted({f.get("reason", "") for f in frames})
         raise UnsolvableError(f"no image has both the board and a robot pose (reasons: {', '.join(reasons)})")
@@ -190,6 +191,48 @@ def run(
     doc["frames"] = frames
     doc["provenance"] = provenance
     return doc
+
+
+def _add_stereo(
+    frames: list[dict], cameras: dict[str, CameraModel], known: list[dict], board: BoardSpec
+) -> None:
+    """The binocular measurement (the lychee paper's): cam0's board pose from corners triangulated with cam1.
+
+    Added to cam0's entry of every frame where both cameras found the board,
+    when the rig transform ``cam0_T_cam1`` is known from the recording.
+    """
+    from types import SimpleNamespace
+
+    from handeye_cli.core.detect import triangulate_board
+    from handeye_cli.model import pose_from_dict
+
+    rig = {c["camera_id"]: c["cam0_T_cam"] for c in known if "cam0_T_cam" in c}
+    if "cam1" not in rig or "cam0" not in cameras or "cam1" not in cameras:
+        return
+    cam0_T_cam1 = pose_from_dict(rig["cam1"], "cam1.cam0_T_cam")
+    by_frame: dict[int, dict[str, dict]] = {}
+    for f in frames:
+        if f["status"] == "ok":
+            by_frame.setdefault(f["index"], {})[f["camera_id"]] = f
+    for pair in by_frame.values():
+        if "cam0" not in pair or "cam1" not in pair:
+            continue
+        d0, d1 = (
+            SimpleNamespace(
+                corners_px=np.asarray(pair[c]["corners_px"]), point_ids=np.asarray(pair[c]["point_ids"])
+            )
+            for c in ("cam0", "cam1")
+        )
+        try:
+            T, rms_m = triangulate_board(d0, d1, cameras["cam0"], cameras["cam1"], cam0_T_cam1, board)
+        except UnsolvableError as err:
+            pair["cam0"]["stereo"] = {"status": "failed", "detail": str(err)}
+            continue
+        pair["cam0"]["stereo"] = {
+            "status": "ok",
+            "cam0_T_target": pose_to_dict(T),
+            "rms_mm": float(rms_m * 1e3),
+        }
 
 
 def _camera_entries(cameras: dict[str, CameraModel], known: list[dict]) -> list[dict]:

@@ -263,10 +263,7 @@ def _refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constr
         loss=options.loss,
     )
     x_key, y_key = UNKNOWNS[arrays.configuration]
-    sig = [
-        {"name": x_key, "rot_sigma_deg": r.sigma_X_deg.tolist(), "trans_sigma_mm": r.sigma_X_mm.tolist()},
-        {"name": y_key, "rot_sigma_deg": r.sigma_Y_deg.tolist(), "trans_sigma_mm": r.sigma_Y_mm.tolist()},
-    ]
+    sig = _transform_sigmas(x_key, y_key, r)
     corrections = [
         {
             "index": i,
@@ -286,6 +283,29 @@ def _refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constr
         **{k: v for k, v in r.diagnostics.items() if isinstance(v, (int, float, str, bool))},
     }
     return {"sigmas": sig, "robot_corrections": corrections, "summary": summary, "X": r.X, "Y": r.Y}
+
+
+def _transform_sigmas(x_key: str, y_key: str, r) -> list[dict]:
+    """1-sigma per axis of X and Y and each one's 6x6 covariance block.
+
+    The covariance is of ``[rotation vector (rad), translation (m)]`` as left
+    perturbations (``R = exp(dr) R_hat``, ``t = t_hat + dt``), the order of
+    ``refine`` and ``bundle_adjust``; `grasp` propagates it with the
+    rotation-translation correlation that per-axis sigmas lose.
+    """
+    cov = np.asarray(r.covariance)
+    return [
+        {
+            "name": name,
+            "rot_sigma_deg": [float(v) for v in rot],
+            "trans_sigma_mm": [float(v) for v in trans],
+            "covariance": cov[k : k + 6, k : k + 6].tolist(),
+        }
+        for name, rot, trans, k in (
+            (x_key, r.sigma_X_deg, r.sigma_X_mm, 0),
+            (y_key, r.sigma_Y_deg, r.sigma_Y_mm, 6),
+        )
+    ]
 
 
 def has_corners(doc: dict) -> bool:
@@ -379,10 +399,7 @@ def _refine_corners(
             },
             "unobservable": list(r.systematic.unobservable),
         }
-    sig = [
-        {"name": x_key, "rot_sigma_deg": r.sigma_X_deg.tolist(), "trans_sigma_mm": r.sigma_X_mm.tolist()},
-        {"name": y_key, "rot_sigma_deg": r.sigma_Y_deg.tolist(), "trans_sigma_mm": r.sigma_Y_mm.tolist()},
-    ]
+    sig = _transform_sigmas(x_key, y_key, r)
     return {
         "sigmas": sig,
         "robot_corrections": corrections,

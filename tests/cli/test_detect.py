@@ -60,6 +60,18 @@ def test_sample_sessions_every_frame_detected_within_the_noise(tmp_path, session
     errors = _errors_vs_truth(det, read_artefact(SAMPLE / session / truth, "ground_truth"))
     for cam, (mm, deg) in limits.items():
         assert errors[cam][:, 0].max() < mm and errors[cam][:, 1].max() < deg, (cam, errors[cam].max(axis=0))
+    if session == "eih_arm6_stereo":
+        # the binocular measurement (triangulated with cam1 through the rig transform); measured
+        # 0.17 mm mean, 0.56 mm and 0.21 deg at worst (60 mm baseline at 0.5-0.7 m)
+        truth_doc = read_artefact(SAMPLE / session / truth, "ground_truth")
+        true = {
+            f["stamp_ns"]: pose_from_dict(f["cam_T_target"]["cam0"], "truth") for f in truth_doc["frames"]
+        }
+        for f in det["frames"]:
+            if f["camera_id"] == "cam0":
+                S, T = pose_from_dict(f["stereo"]["cam0_T_target"], "stereo"), true[f["stamp_ns"]]
+                assert 1e3 * se3.translation_distance(S, T) < 1.0
+                assert np.rad2deg(se3.rotation_distance(S[:3, :3], T[:3, :3])) < 0.4
     # the detected board pose comes with its covariance, and the corners for the refinement
     f = det["frames"][0]
     assert len(f["corners_px"]) == len(f["point_ids"]) >= 24 and np.asarray(f["cov_cam_T_target"]).shape == (

@@ -56,6 +56,14 @@ def test_noise_free_4dof_eye_to_hand_with_the_height_from_the_pose_set(tmp_path)
         # exact corners through PnP and YAML: the whole chain is exact to ~1e-10
         assert rot_deg < 1e-7 and trans_m < 1e-8
     assert "unobservable height fixed by target_height_m of the pose set = 40.00 mm" in result.stderr
+    # the default refinement on the (exact) corners keeps the answer exact, started from the linear one
+    refined = tmp_path / "refined.yaml"
+    assert run_cli(["solve", str(poses), "-o", str(refined), "-q"]).exit_code == 0
+    calib = read_artefact(refined, "calibration")
+    assert calib["solver"] == "kronecker+refine"
+    for key in ("base_T_cam", "flange_T_target"):
+        rot_deg, trans_m = _errors(calib, truth, key)
+        assert rot_deg < 1e-7 and trans_m < 1e-8
 
 
 def test_4dof_without_a_height_exits_1_naming_the_option(tmp_path):
@@ -73,7 +81,9 @@ def test_4dof_without_a_height_exits_1_naming_the_option(tmp_path):
 def test_every_solver_6dof_eye_in_hand_through_the_cli(tmp_path, solver):
     poses, truth = _simulate_poseset(tmp_path, "eye_in_hand", "arm6", errors={"corner_noise_px": 0.0})
     out = tmp_path / "calib.yaml"
-    assert run_cli(["solve", str(poses), "-o", str(out), "--solver", solver, "--no-refine", "-q"]).exit_code == 0
+    assert (
+        run_cli(["solve", str(poses), "-o", str(out), "--solver", solver, "--no-refine", "-q"]).exit_code == 0
+    )
     calib = read_artefact(out, "calibration")
     assert calib["solver"] == solver and calib["dof"] == 6
     for key in ("flange_T_cam", "base_T_target"):

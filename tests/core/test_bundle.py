@@ -47,7 +47,12 @@ class Recording:
         if len(sc.cameras) > 1:
             kwargs.setdefault("cam0_T_cams", sc.cam0_T_cams)
         return bundle_adjust(
-            self.base_T_flange, self.observations, sc.cameras, sc.board.object_points(), sc.configuration, **kwargs
+            self.base_T_flange,
+            self.observations,
+            sc.cameras,
+            sc.board.object_points(),
+            sc.configuration,
+            **kwargs,
         )
 
 
@@ -55,12 +60,12 @@ def record(
     case: str,
     seed: int,
     *,
-    errors: dict = NOISE,
+    errors: dict | None = None,
     cameras: list | None = None,
     robot: dict | None = None,
     height_noise: bool = True,
 ) -> Recording:
-    """Simulate a session of ``case`` (see ``CASES``) with a seeded generator."""
+    """Simulate a session of ``case`` (see ``CASES``) with a seeded generator; ``errors`` default ``NOISE``."""
     configuration, robot_type = CASES[case]
     doc = scenario_doc(
         configuration,
@@ -68,7 +73,7 @@ def record(
         robot={"n_poses": 12, **(robot or {})},
         cameras=cameras or CAMERAS[:1],
         board=BOARDS["chessboard"],
-        errors=errors,
+        errors=NOISE if errors is None else errors,
     )
     sc = scenario_from_dict(doc, "test")
     rng = np.random.default_rng(seed)
@@ -102,15 +107,21 @@ def point_error_mm(X: np.ndarray, X_true: np.ndarray, cam_T_target: np.ndarray) 
     return float(1e3 * np.sqrt(np.mean(np.sum(moved**2, axis=1))))
 
 
-def linear_point_errors(rec: Recording) -> dict[str, float]:
-    """Point error of X, mm, of every solver of ``SOLVERS`` that applies to the data."""
+def linear_solutions(rec: Recording) -> dict[str, np.ndarray]:
+    """X from every solver of ``SOLVERS`` that applies to the data, on the cam0 PnP poses."""
     out = {}
     for solver in SOLVERS:
         try:
-            r = solve(rec.base_T_flange, rec.cam_T_target, rec.scenario.configuration, solver=solver, constraints=rec.constraint)
+            r = solve(
+                rec.base_T_flange,
+                rec.cam_T_target,
+                rec.scenario.configuration,
+                solver=solver,
+                constraints=rec.constraint,
+            )
         except UnsolvableError:
             continue  # 4-DOF: only kronecker applies (handeye-math.md section 4)
-        out[solver] = point_error_mm(r.X, rec.scenario.X, rec.cam_T_target)
+        out[solver] = r.X
     return out
 
 
@@ -158,16 +169,16 @@ def test_accuracy_and_honest_covariance_over_50_seeds(case):
         rec = record(case, seed)
         sc = rec.scenario
         r = rec.bundle()
-        linear = linear_point_errors(rec)
-        point_better.append(point_error_mm(r.X, sc.X, rec.cam_T_target) <= min(linear.values()))
+        linear = linear_solutions(rec).values()
+        best_point = min(point_error_mm(X, sc.X, rec.cam_T_target) for X in linear)
+        point_better.append(point_error_mm(r.X, sc.X, rec.cam_T_target) <= best_point)
         e = np.concatenate([left_error(r.X, sc.X), left_error(r.Y, sc.Y)])
         nees.append(float(e @ np.linalg.solve(r.covariance[:12, :12], e)))
         covered.append(nees[-1] <= CHI2_12_3SIGMA)
         rot_err.append(np.linalg.norm(e[:3]))
         trans_err.append(np.linalg.norm(e[3:6]))
-        best = [solve(rec.base_T_flange, rec.cam_T_target, sc.configuration, solver=s, constraints=rec.constraint).X for s in linear]
-        best_rot.append([se3.rotation_distance(X[:3, :3], sc.X[:3, :3]) for X in best])
-        best_trans.append([np.linalg.norm(X[:3, 3] - sc.X[:3, 3]) for X in best])
+        best_rot.append([se3.rotation_distance(X[:3, :3], sc.X[:3, :3]) for X in linear])
+        best_trans.append([np.linalg.norm(X[:3, 3] - sc.X[:3, 3]) for X in linear])
     assert np.mean(point_better) >= 0.9
     assert np.mean(covered) >= 0.95
     assert 0.7 * 12 < np.mean(nees) < 1.4 * 12
@@ -187,7 +198,9 @@ def test_stereo_rig_observed_jointly_is_more_accurate_than_cam0_alone():
     """
     cam1 = copy.deepcopy(CAMERAS[0])
     cam1["camera_id"] = "cam1"
-    cam1["cam0_T_cam"] = pose_to_dict(se3.make_T(se3.matrix_from_rotvec(np.radians([0.5, -3.0, 0.2])), [0.08, 0, 0]))
+    cam1["cam0_T_cam"] = pose_to_dict(
+        se3.make_T(se3.matrix_from_rotvec(np.radians([0.5, -3.0, 0.2])), [0.08, 0, 0])
+    )
     quiet_robot = {"corner_noise_px": 0.3, "robot_noise_mm": 0.05, "robot_noise_deg": 0.005}
     sigmas = {"robot_sigma_mm": 0.05, "robot_sigma_deg": 0.005}
     stereo_err, mono_err, stereo_sd, mono_sd = [], [], [], []
@@ -216,7 +229,10 @@ def test_rig_transform_is_estimated_jointly():
     """Noise-free stereo: a rig start off by 1 deg and 10 mm is pulled back onto the truth."""
     rec = record("eye_in_hand_6dof", 4, errors=NOISE_FREE, cameras=CAMERAS[:2])
     sc = rec.scenario
-    rig_start = (np.eye(4), se3.exp_se3(np.r_[np.radians([0.6, -0.5, 0.6]), [0.006, -0.005, 0.006]]) @ sc.cam0_T_cams[1])
+    rig_start = (
+        np.eye(4),
+        se3.exp_se3(np.r_[np.radians([0.6, -0.5, 0.6]), [0.006, -0.005, 0.006]]) @ sc.cam0_T_cams[1],
+    )
     r = rec.bundle(cam0_T_cams=rig_start, estimate_rig=True)
     assert np.max(np.abs(left_error(r.cam0_T_cams[1], sc.cam0_T_cams[1]))) < 1e-8
     assert np.max(np.abs(left_error(r.X, sc.X))) < 1e-8
@@ -228,8 +244,9 @@ def test_robot_correction_moves_by_the_posterior_gain():
 
     This is the linear-Gaussian posterior: the correction takes what the
     corners tell beyond the robot's 0.2 mm prior. Measured, eye-to-hand 4-DOF
-    seed 0: -1.79 mm (x), -2.34 mm (y), -0.80 mm (z) against the predicted
-    -1.73, -2.34, -0.83.
+    seed 0: -1.7915 mm (x), -2.3419 mm (y), -0.7962 mm (z) against the
+    predicted -1.7920, -2.3420, -0.7969. Only a robust loss recovers the
+    whole 3 mm (next test).
     """
     rec = record("eye_to_hand_4dof", 0)
     clean = rec.bundle()
@@ -237,8 +254,13 @@ def test_robot_correction_moves_by_the_posterior_gain():
         P = rec.base_T_flange.copy()
         P[5, axis, 3] += 3e-3
         r = bundle_adjust(
-            P, rec.observations, rec.scenario.cameras, rec.scenario.board.object_points(), rec.scenario.configuration,
-            constraint=rec.constraint, **SIGMAS,
+            P,
+            rec.observations,
+            rec.scenario.cameras,
+            rec.scenario.board.object_points(),
+            rec.scenario.configuration,
+            constraint=rec.constraint,
+            **SIGMAS,
         )
         moved = r.robot_correction_mm[5, axis] - clean.robot_correction_mm[5, axis]
         gain = 1.0 - (r.robot_correction_sigma_mm[5, axis] / SIGMAS["robot_sigma_mm"]) ** 2
@@ -258,8 +280,14 @@ def test_robust_loss_recovers_a_3mm_pose_error():
             P = rec.base_T_flange.copy()
             P[5, axis, 3] += 3e-3
             r = bundle_adjust(
-                P, rec.observations, rec.scenario.cameras, rec.scenario.board.object_points(),
-                rec.scenario.configuration, constraint=rec.constraint, loss="cauchy", **SIGMAS,
+                P,
+                rec.observations,
+                rec.scenario.cameras,
+                rec.scenario.board.object_points(),
+                rec.scenario.configuration,
+                constraint=rec.constraint,
+                loss="cauchy",
+                **SIGMAS,
             )
             moved = r.robot_correction_mm[5] - clean.robot_correction_mm[5]
             assert abs(moved[axis] + 3.0) < 1.0
@@ -315,12 +343,21 @@ def test_malformed_inputs_are_refused_with_a_message():
     rig = record("eye_in_hand_6dof", 1, errors=NOISE_FREE, cameras=CAMERAS[:2])
     with pytest.raises(InputError, match="cam0_T_cams"):
         bundle_adjust(
-            rig.base_T_flange, rig.observations, rig.scenario.cameras, sc.board.object_points(), sc.configuration,
+            rig.base_T_flange,
+            rig.observations,
+            rig.scenario.cameras,
+            sc.board.object_points(),
+            sc.configuration,
             **SIGMAS,
         )
     four = record("eye_to_hand_4dof", 1, errors=NOISE_FREE)
     with pytest.raises(InputError, match="target_height_m and its sigma_m"):
         bundle_adjust(
-            four.base_T_flange, four.observations, four.scenario.cameras, sc.board.object_points(),
-            Configuration.eye_to_hand, constraint=VerticalConstraint(target_height_m=0.04), **SIGMAS,
+            four.base_T_flange,
+            four.observations,
+            four.scenario.cameras,
+            sc.board.object_points(),
+            Configuration.eye_to_hand,
+            constraint=VerticalConstraint(target_height_m=0.04),
+            **SIGMAS,
         )

@@ -24,11 +24,15 @@ Residuals, each whitened by its 1-sigma:
   term that fixes the height of X that motion cannot see, so the covariance
   carries that sigma in that direction.
 
-The Jacobian is by finite differences on the sparsity pattern (a corner sees
-X, Y, its camera's rig transform, the systematic parameters and its own
-frame's robot correction). The covariance of X, Y (and rig, systematic) is
-their block of ``inv(J^T J)`` on the whitened problem, so the robot
-corrections are marginalised.
+A robust loss (scipy's ``rho`` with ``f_scale`` in sigmas) acts on every
+whitened residual through ``r -> f sign(r) sqrt(rho((r / f)^2))``, whose
+half sum of squares is the robust cost. The Jacobian is by finite
+differences on the sparsity pattern (a corner sees X, Y, its camera's rig
+transform, the systematic parameters and its own frame's robot correction).
+The covariance of X, Y (and rig, systematic) is their block of
+``inv(J^T J)`` on the whitened problem, so the robot corrections are
+marginalised; with a robust loss, ``J`` is that of the transformed residual,
+in which outliers weigh less.
 """
 
 from __future__ import annotations
@@ -60,6 +64,10 @@ _HEIGHT_FOR = {
     Configuration.eye_to_hand: ("target_height_m",),
     Configuration.eye_in_hand: ("target_z_in_base_m", "camera_z_on_flange_m"),
 }
+
+
+#: Smallest corner sigma taken from the data, px (a thousandth of a pixel: far below any detector).
+MIN_CORNER_SIGMA_PX = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,7 +193,9 @@ def _board_pose(camera: CameraModel, points: np.ndarray, uv: np.ndarray) -> np.n
     planar = np.allclose(points[:, 2], 0.0)
     K, dist = np.eye(3), np.zeros(5)
     obj, img = points[good].astype(np.float64), rays[good].astype(np.float64)
-    ok, rvec, tvec = cv2.solvePnP(obj, img, K, dist, flags=cv2.SOLVEPNP_IPPE if planar else 0)
+    ok, rvec, tvec = cv2.solvePnP(
+        obj, img, K, dist, flags=cv2.SOLVEPNP_IPPE if planar else cv2.SOLVEPNP_ITERATIVE
+    )
     if not ok:
         raise UnsolvableError("solvePnP failed on a view")
     rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, dist, rvec, tvec)
@@ -395,7 +405,8 @@ def bundle_adjust(
             sq_sum, n_coords, n_views = sq_sum + float(np.sum(r**2)), n_coords + r.size, n_views + 1
     sigma_estimated = corner_sigma_px is None
     if sigma_estimated:
-        corner_sigma_px = float(np.sqrt(sq_sum / max(n_coords - 6 * n_views, 1)))
+        # floored: exact (simulated) corners would otherwise whiten by zero and make J^T J singular
+        corner_sigma_px = max(float(np.sqrt(sq_sum / max(n_coords - 6 * n_views, 1))), MIN_CORNER_SIGMA_PX)
 
     if cam0_T_cams is None:
         if n_cam > 1 and not estimate_rig:
@@ -530,7 +541,7 @@ def bundle_adjust(
     x_scale = np.concatenate(
         [
             np.tile(np.repeat([STEP_SCALE_M / distance_m, STEP_SCALE_M], 3), 2 + n_rig // 6),
-            np.full(n_sys, STEP_SCALE_M),  # a unit of z moves the robot-world residual by 1 m
+            np.full(n_sys, STEP_SCALE_M),  # a unit of z moves the stacked robot-world residual by 1 m
             np.tile(rob_sigma, n),
         ]
     )
@@ -552,6 +563,7 @@ def bundle_adjust(
         ftol=1e-10,
         xtol=1e-10,
         gtol=1e-10,
+        # lsmr's default tolerances (1e-6) leave each step inexact: 4000 iterations measured on noisy data
         tr_options={"atol": 1e-12, "btol": 1e-12},
     )
     J = res.jac
@@ -572,9 +584,8 @@ def bundle_adjust(
         T[i_sys:, i_sys:] = basis
         cov = T @ cov @ T.T
     sys_sigmas = np.full(model.size, np.nan)
-    if model.size:
-        sd = np.sqrt(np.diag(cov[i_sys:, i_sys:]))
-        sys_sigmas = np.where(analysis.observable, sd, np.nan)
+    if n_sys:
+        sys_sigmas = np.where(analysis.observable, np.sqrt(np.diag(cov[i_sys:, i_sys:])), np.nan)
     sd = np.sqrt(np.diag(cov))
     rob_sd = corrections(np.sqrt(np.diag(cov_full)[i_rob:]).reshape(n, k_dof))
     wcorr = corrections(xi)

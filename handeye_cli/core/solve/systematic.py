@@ -280,7 +280,16 @@ def analyse_systematic(
     SystematicAnalysis
         Values, sigmas, singular values, observable basis and the words for
         what is not observable.
+
+    Raises
+    ------
+    InputError
+        For the ``"none"`` model, which has nothing to analyse.
     """
+    if model.size == 0:
+        raise InputError(
+            "systematic 'none' has no parameters to analyse; choose scale, affine or a yaw scale"
+        )
     configuration = Configuration(configuration)
     P = np.asarray(base_T_flange, dtype=float)
     C = np.asarray(cam_T_target, dtype=float)
@@ -311,6 +320,7 @@ def analyse_systematic(
     unobs = Vt[~keep].T  # normalised coordinates, orthonormal columns
     words = [_describe(v / D / np.linalg.norm(v / D), model, P) for v in unobs.T]
     observable = np.sum(unobs**2, axis=1) < 0.99
+    basis[~observable] = 0.0  # held at exactly zero, not at the rounding error of the SVD
 
     X1, Y1, z = np.asarray(X, dtype=float), np.asarray(Y, dtype=float), np.zeros(basis.shape[1])
     for _ in range(n_passes):
