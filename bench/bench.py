@@ -228,9 +228,12 @@ def bench_detect() -> None:
 
 
 def main() -> None:
+    from plan_bench import bench_plan
+
     bench_startup()
     bench_solvers()
     bench_4dof()
+    bench_plan()
     bench_detect()
     bench_render()
 

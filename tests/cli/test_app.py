@@ -14,7 +14,7 @@ def test_help_lists_each_subcommand_with_an_example():
     assert result.exit_code == 0
     text = " ".join(result.stdout.split())  # click wraps to the terminal width
     commands = text.split("Commands:")[1]
-    for name in ("simulate",):
+    for name in ("detect", "evaluate", "filter", "grasp", "plan", "simulate", "solve"):
         assert f"{name} " in commands and f"e.g. handeye {name} " in commands
 
 

@@ -258,7 +258,7 @@ def test_propagated_sigma_is_honest_over_seeds(configuration, robot, z_m):
 
 
 def test_noisy_calibration_from_solve_keeps_every_target_within_its_sigma():
-    """solve --refine on noisy sessions: per-axis sigmas only, so sigma_mm is conservative, never short."""
+    """solve (refined on the corners) on noisy sessions: its 6x6 covariance makes sigma_mm honest."""
     z = []
     for seed in range(6):
         scen = scenario_doc(
@@ -278,11 +278,14 @@ def test_noisy_calibration_from_solve_keeps_every_target_within_its_sigma():
             provenance=PROVENANCE,
         )
         doc = _run(calib, sim_stage.objects_doc(s, PROVENANCE))
-        assert "per-axis 1-sigma" in doc["uncertainty"]["method"]
+        assert "6x6 covariance" in doc["uncertainty"]["method"]
         e = 1e3 * (_positions(doc) - _truth_positions(truth))
         z.extend(e / np.array([t["sigma_mm"] for t in doc["targets"]]))
     z = np.abs(np.array(z))
-    assert np.all(z < 3.0)  # measured: max 1.6, mean z^2 0.1 (the diagonal drops the R-t correlation)
+    # measured: mean z^2 0.60, max 2.4 (per-axis sigmas alone gave 0.1-0.2: too wide). The four
+    # objects of a seed share its calibration error, so 6 seeds x 3 axes is the real sample size.
+    assert np.all(z < 4.0)
+    assert 0.3 < np.mean(z**2) < 2.5
 
 
 # --- the stage: workspace, yaw range, inputs -------------------------------------------------
