@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from handeye_cli.core import se3
 from handeye_cli.core.board import BoardSpec
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.simulate import ErrorSpec, RobotSpec, Scenario
@@ -153,8 +152,3 @@ def pose_with_matrix(T: np.ndarray) -> dict:
     d = pose_to_dict(T)
     d["matrix"] = np.asarray(T, dtype=float).tolist()
     return d
-
-
-def rotation_error_deg(R1: np.ndarray, R2: np.ndarray) -> float:
-    """Angle between two rotations, degrees (handeye-math.md section 8)."""
-    return float(np.rad2deg(se3.rotation_distance(R1, R2)))
