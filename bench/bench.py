@@ -118,14 +118,13 @@ def bench_solvers() -> None:
             t_ours = _median_time(lambda m=m, P=P, C=C, cfg=cfg: solve(P, C, cfg, solver=m), repeat)
             X = solve(P, C, cfg, solver=m).X
             ours = "{:.3f} / {:.2f}".format(*_err(X, X_true))
-            if m == "kronecker":
-                print(f"| {n} | {m} | {t_ours * 1e3:.2f} | - | - | {ours} | - |")
-                continue
-            t_cv = _median_time(lambda m=m, P=P, C=C, cfg=cfg: opencv_hand_eye(P, C, cfg, m), repeat)
-            theirs = "{:.3f} / {:.2f}".format(*_err(opencv_hand_eye(P, C, cfg, m), X_true))
-            print(
-                f"| {n} | {m} | {t_ours * 1e3:.2f} | {t_cv * 1e3:.2f} | {t_ours / t_cv:.2f} | {ours} | {theirs} |"
-            )
+            # OpenCV has no Kronecker solver: our default is set against OpenCV's default (Tsai)
+            cv_method = "tsai" if m == "kronecker" else m
+            label = "kronecker (vs OpenCV tsai)" if m == "kronecker" else m
+            t_cv = _median_time(lambda c=cv_method, P=P, C=C, cfg=cfg: opencv_hand_eye(P, C, cfg, c), repeat)
+            theirs = "{:.3f} / {:.2f}".format(*_err(opencv_hand_eye(P, C, cfg, cv_method), X_true))
+            ms = f"{t_ours * 1e3:.2f} | {t_cv * 1e3:.2f} | {t_ours / t_cv:.2f}"
+            print(f"| {n} | {label} | {ms} | {ours} | {theirs} |")
     print()
 
 
