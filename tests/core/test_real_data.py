@@ -71,3 +71,46 @@ def test_ethz_eye_in_hand_time_aligned_streams():
     # a wrong reading of the conventions does not fit: inverting the camera poses breaks the chain
     wrong = solve(a.base_T_flange, se3.invert_T(a.cam_T_target), a.configuration, solver="kronecker")
     assert wrong.diagnostics["loop_trans_rms_mm"] > 10 * r.diagnostics["loop_trans_rms_mm"]
+
+
+def test_visp_images_through_our_detector_and_solver_match_the_published_eMc():
+    """ViSP's tutorial data (GPL, read in place): 8 real 640x480 images of a 9x6-corner chessboard.
+
+    Our detector (re-indexed to the board frame) and kronecker give flange_T_cam within 0.5 mm and
+    0.1 deg of ViSP's published eMc; measured 0.14 mm and 0.06 deg, with a loop RMS of 0.60 deg and
+    1.4 mm (ViSP reports mean residuals of 0.60 deg and 1.1 mm). Unscaled Andreff and Li (as OpenCV
+    has them) are 41 and 53 mm off on these poses.
+    """
+    import cv2
+
+    from handeye_cli.core.board import BoardSpec
+    from handeye_cli.core.camera import CameraModel
+    from handeye_cli.core.detect import detect_board, normalise_image
+
+    folder, published = real_data.visp_eih()
+    camera = CameraModel(
+        camera_id="cam0",
+        width_px=640,
+        height_px=480,
+        K=np.array(
+            [[605.146728515625, 0, 325.53253173828125], [0, 604.79150390625, 244.95083618164062], [0, 0, 1]]
+        ),
+        dist=np.zeros(0),
+        distortion_model="none",
+    )
+    # 9 x 6 inner corners = 10 x 7 squares of 26.2 mm (tutorial-calibration-extrinsic.dox)
+    board = BoardSpec(type="chessboard", squares_x=10, squares_y=7, square_mm=26.2, margin_mm=5.0)
+    C = []
+    for i in range(1, 9):
+        det = detect_board(
+            normalise_image(cv2.imread(str(folder / f"image-{i}.png"), cv2.IMREAD_UNCHANGED)), board, camera
+        )
+        assert det.ok, (i, det.reason)
+        assert det.reproj_rms_px < 1.5  # a real lens, modelled without distortion (kud = 0)
+        C.append(det.cam_T_target)
+    P = real_data.visp_flange_poses(folder)
+    from handeye_cli.model import Configuration
+
+    r = solve(P, np.stack(C), Configuration.eye_in_hand, solver="kronecker")
+    rot, trans = _err(r.X, published["flange_T_cam"])
+    assert rot < 0.1 and trans < 0.5, (rot, trans)

@@ -225,6 +225,12 @@ def kronecker_from_motions(
     B = np.asarray(B, dtype=float)
     L = length_scale(A)
     M, b = kronecker_system(A, B, L)
+    if M.shape[0] > 2 * M.shape[1]:
+        # Tall system (12 rows per motion): one QR of [M | b] keeps everything the least squares and
+        # the singular values need (M = Q R, so |M x - b| = |R x - Q^T b| + const and M, R share
+        # their singular values and right vectors), and the SVDs below run on 12 rows, not 12 M.
+        Rb = np.linalg.qr(np.column_stack([M, b]), mode="r")
+        M, b = Rb[:12, :12], Rb[:12, 12]
     Q = np.eye(3) if translation_basis is None else np.asarray(translation_basis, dtype=float)
     if fixed_rotation_rows is None:
         W = np.eye(9)
