@@ -31,6 +31,7 @@ import numpy as np
 from handeye_cli.core import se3
 from handeye_cli.core.motions import (
     AxisSpread,
+    check_pose_pairs,
     relative_motions,
     rotation_axis_spread,
     screw_invariants,
@@ -82,20 +83,6 @@ _X_FRAME = {Configuration.eye_in_hand: "flange", Configuration.eye_to_hand: "bas
 
 
 # --- shared helpers -----------------------------------------------------------------------------
-
-
-def _poses(base_T_flange: np.ndarray, cam_T_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Validated copies of the two stacks (shapes, rigidity, equal counts)."""
-    P = np.asarray(base_T_flange, dtype=float)
-    C = np.asarray(cam_T_target, dtype=float)
-    for name, T in (("base_T_flange", P), ("cam_T_target", C)):
-        if T.ndim != 3 or T.shape[1:] != (4, 4):
-            raise InputError(f"{name}: expected shape (N, 4, 4), got {T.shape}")
-    if P.shape[0] != C.shape[0]:
-        raise InputError(
-            f"base_T_flange has {P.shape[0]} poses but cam_T_target has {C.shape[0]}; pair them one to one"
-        )
-    return se3.check_se3(P, "base_T_flange"), se3.check_se3(C, "cam_T_target")
 
 
 def _robot_dof(base_T_flange: np.ndarray, dof: int | None) -> tuple[int, int, AxisSpread]:
@@ -275,7 +262,7 @@ def pair_consistency(
     InputError
         On malformed poses or an unknown ``pairs`` mode.
     """
-    P, C = _poses(base_T_flange, cam_T_target)
+    P, C = check_pose_pairs(base_T_flange, cam_T_target)
     A, B, idx = relative_motions(P, C, Configuration(configuration), pairs)
     inv = screw_invariants(A, B)
     tol_rad = np.radians(angle_tol_deg)
@@ -497,7 +484,7 @@ def ransac_frames(
         With fewer frames than ``max(RANSAC_SAMPLE_SIZE, min_inliers)``, when no sample passes the
         invariants and solves, or when fewer than ``min_inliers`` frames agree.
     """
-    P, C = _poses(base_T_flange, cam_T_target)
+    P, C = check_pose_pairs(base_T_flange, cam_T_target)
     configuration = Configuration(configuration)
     n = P.shape[0]
     s = RANSAC_SAMPLE_SIZE
@@ -771,7 +758,7 @@ def nontrivial_check(
     InputError
         On malformed poses, a bad ``dof`` or ``pairs``.
     """
-    P, C = _poses(base_T_flange, cam_T_target)
+    P, C = check_pose_pairs(base_T_flange, cam_T_target)
     configuration = Configuration(configuration)
     x_frame = _X_FRAME[configuration]
     dof_used, detected, spread = _robot_dof(P, dof)
@@ -927,7 +914,7 @@ def _yardstick(
     base_T_flange: np.ndarray, cam_T_target: np.ndarray, configuration: Configuration, dof: int | None
 ) -> tuple[_Yardstick, np.ndarray, np.ndarray]:
     """The common system, its per-pair rows ``(M, 12, K)`` and the pair indices ``(M, 2)``."""
-    P, C = _poses(base_T_flange, cam_T_target)
+    P, C = check_pose_pairs(base_T_flange, cam_T_target)
     configuration = Configuration(configuration)
     dof_used, _, _ = _robot_dof(P, dof)
     Q = _translation_basis(P, configuration, dof_used)
@@ -1279,7 +1266,7 @@ def diagnose_conventions(
     InputError
         On malformed poses or a bad ``dof``.
     """
-    P, C = _poses(base_T_flange, cam_T_target)
+    P, C = check_pose_pairs(base_T_flange, cam_T_target)
     configuration = Configuration(configuration)
     dof_used, _, _ = _robot_dof(P, dof)
     A, B, _ = relative_motions(P, C, configuration, "all")

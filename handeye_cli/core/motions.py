@@ -317,3 +317,23 @@ def screw_invariants(A: np.ndarray, B: np.ndarray) -> ScrewInvariants:
         has_axis=np.minimum(ang_a, ang_b) >= MIN_AXIS_ANGLE_RAD,
         near_half_turn=half,
     )
+
+
+def check_pose_pairs(base_T_flange: np.ndarray, cam_T_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Validated copies of the two stacks: shapes ``(N, 4, 4)``, equal counts, rigid transforms.
+
+    Raises
+    ------
+    InputError
+        Naming the stack and, for a bad transform, its index.
+    """
+    P = np.asarray(base_T_flange, dtype=float)
+    C = np.asarray(cam_T_target, dtype=float)
+    for name, T in (("base_T_flange", P), ("cam_T_target", C)):
+        if T.ndim != 3 or T.shape[1:] != (4, 4):
+            raise InputError(f"{name}: expected shape (N, 4, 4), got {T.shape}")
+    if P.shape[0] != C.shape[0]:
+        raise InputError(
+            f"base_T_flange has {P.shape[0]} poses but cam_T_target has {C.shape[0]}; pair them one to one"
+        )
+    return se3.check_se3(P, "base_T_flange"), se3.check_se3(C, "cam_T_target")

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from handeye_cli.core import se3
-from handeye_cli.core.motions import AxisSpread, rotation_axis_spread
+from handeye_cli.core.motions import AxisSpread, check_pose_pairs, rotation_axis_spread
 from handeye_cli.core.solve import classic, robotworld
 from handeye_cli.core.solve.kronecker import solve_kronecker
 from handeye_cli.core.solve.sylvester import solve_sylvester
@@ -152,17 +152,7 @@ def loop_residuals(
 
 def _check_poses(base_T_flange: np.ndarray, cam_T_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Shapes, finiteness, rigidity, count and distinctness of the poses."""
-    P = np.asarray(base_T_flange, dtype=float)
-    C = np.asarray(cam_T_target, dtype=float)
-    for name, T in (("base_T_flange", P), ("cam_T_target", C)):
-        if T.ndim != 3 or T.shape[1:] != (4, 4):
-            raise InputError(f"{name}: expected shape (N, 4, 4), got {T.shape}")
-    if P.shape[0] != C.shape[0]:
-        raise InputError(
-            f"base_T_flange has {P.shape[0]} poses but cam_T_target has {C.shape[0]}; pair them one to one"
-        )
-    P = se3.check_se3(P, "base_T_flange")
-    C = se3.check_se3(C, "cam_T_target")
+    P, C = check_pose_pairs(base_T_flange, cam_T_target)
     n = P.shape[0]
     if n < 3:
         raise UnsolvableError(f"need at least 3 poses, got {n}; add poses rotated about two different axes")
