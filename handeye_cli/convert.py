@@ -152,3 +152,17 @@ def pose_with_matrix(T: np.ndarray) -> dict:
     d = pose_to_dict(T)
     d["matrix"] = np.asarray(T, dtype=float).tolist()
     return d
+
+
+def robot_to_dict(rb: RobotSpec) -> dict:
+    """Artefact ``robot`` entry; the parallel robot's workspace cylinder and yaw range with it."""
+    robot: dict = {"type": rb.kind, "dof": 4 if rb.kind == "parallel4" else 6}
+    if rb.kind == "parallel4":
+        robot["flange_z"] = rb.flange_z
+        robot["workspace"] = {
+            "cylinder_center_m": [float(v) for v in rb.cylinder_center_m],
+            "cylinder_radius_m": rb.cylinder_radius_m,
+            "cylinder_height_m": rb.cylinder_height_m,
+            "yaw_range_deg": [float(np.rad2deg(v)) for v in rb.yaw_range_rad],
+        }
+    return robot

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handeye_cli.convert import UNKNOWNS, scenario_from_dict
+from handeye_cli.convert import UNKNOWNS, robot_to_dict, scenario_from_dict
 from handeye_cli.core import plan as core
 from handeye_cli.core import se3
 from handeye_cli.core import simulate as sim
@@ -83,16 +83,8 @@ def _constraint(doc: dict) -> tuple[VerticalConstraint | None, str]:
 
 
 def _robot(rb: sim.RobotSpec) -> dict:
-    robot: dict = {"type": rb.kind, "dof": 4 if rb.kind == "parallel4" else 6}
-    if rb.kind == "parallel4":
-        robot["flange_z"] = rb.flange_z
-        robot["workspace"] = {
-            "cylinder_center_m": [float(v) for v in rb.cylinder_center_m],
-            "cylinder_radius_m": rb.cylinder_radius_m,
-            "cylinder_height_m": rb.cylinder_height_m,
-            "yaw_range_deg": [float(np.rad2deg(v)) for v in rb.yaw_range_rad],
-        }
-    else:
+    robot = robot_to_dict(rb)
+    if rb.kind != "parallel4":  # an arm's plan is drawn in the view cone around the board
         robot["workspace"] = {
             "view_distance_range_m": [float(v) for v in rb.distance_range_m],
             "view_tilt_max_deg": float(np.rad2deg(rb.tilt_max_rad)),

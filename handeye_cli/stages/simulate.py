@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handeye_cli.convert import UNKNOWNS, camera_to_dict, scenario_from_dict, unknowns_to_dict
+from handeye_cli.convert import UNKNOWNS, camera_to_dict, robot_to_dict, scenario_from_dict, unknowns_to_dict
 from handeye_cli.core import se3
 from handeye_cli.core import simulate as sim
 from handeye_cli.model import Configuration, pose_to_dict, schema_id
@@ -52,25 +52,11 @@ def _cameras(s: SimulatedSession) -> list[dict]:
     return out
 
 
-def _robot(s: SimulatedSession) -> dict:
-    rb = s.session.scenario.robot
-    robot = {"type": rb.kind, "dof": 4 if rb.kind == "parallel4" else 6}
-    if rb.kind == "parallel4":
-        robot["flange_z"] = rb.flange_z
-        robot["workspace"] = {
-            "cylinder_center_m": [float(v) for v in rb.cylinder_center_m],
-            "cylinder_radius_m": rb.cylinder_radius_m,
-            "cylinder_height_m": rb.cylinder_height_m,
-            "yaw_range_deg": [float(np.rad2deg(v)) for v in rb.yaw_range_rad],
-        }
-    return robot
-
-
 def _common(s: SimulatedSession) -> dict:
     d = s.scenario_doc
     out = {
         "configuration": s.session.scenario.configuration.value,
-        "robot": _robot(s),
+        "robot": robot_to_dict(s.session.scenario.robot),
         "cameras": _cameras(s),
         "board": d["board"],
     }
