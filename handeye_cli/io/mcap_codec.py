@@ -203,7 +203,9 @@ def dump(doc: dict, kind_schema: dict) -> bytes:
             topic=TF_TOPIC, message_encoding="json", schema_id=tf_schema, metadata={}
         )
         for sequence, ref in enumerate(poses):
-            message = frame_transform(ref.stamp_ns, ref.parent, ref.child, _pose_dict(ref))
+            # one frame per object (grasp targets, observations), or Foxglove shows only the last
+            child = f"{ref.child}_{ref.object_id}" if ref.object_id else ref.child
+            message = frame_transform(ref.stamp_ns, ref.parent, child, _pose_dict(ref))
             writer.add_message(
                 tf_channel,
                 log_time=ref.stamp_ns,

@@ -215,6 +215,8 @@ class PoseRef:
         ``{translation_m, quat_xyzw}`` (metres, unit quaternion x, y, z, w) or a 4x4 nested list.
     stamp_ns : int
         ``stamp_ns`` of the nearest enclosing object that has an integer one, else 0.
+    object_id : str or None
+        ``object_id`` of the nearest enclosing object that has one (grasp targets, objects).
     """
 
     path: tuple[str | int, ...]
@@ -222,6 +224,7 @@ class PoseRef:
     child: str
     value: dict | list
     stamp_ns: int
+    object_id: str | None = None
 
 
 def _is_pose_dict(value: object) -> bool:
@@ -261,34 +264,39 @@ def find_poses(doc: dict) -> list[PoseRef]:
     """
     found: list[PoseRef] = []
 
-    def visit(value: object, parts: tuple[str | int, ...], stamp: int) -> None:
+    def visit(value: object, parts: tuple[str | int, ...], stamp: int, oid: str | None) -> None:
         if isinstance(value, dict):
             stamp = _stamp_of(value, stamp)
+            oid = value["object_id"] if isinstance(value.get("object_id"), str) else oid
             for key, item in value.items():
                 match = POSE_KEY.match(key) if isinstance(key, str) else None
-                if match and _pose_or_stack(item, (*parts, key), match, stamp):
+                if match and _pose_or_stack(item, (*parts, key), match, stamp, oid):
                     continue
-                visit(item, (*parts, key), stamp)
+                visit(item, (*parts, key), stamp, oid)
         elif isinstance(value, list):
             for i, item in enumerate(value):
-                visit(item, (*parts, i), stamp)
+                visit(item, (*parts, i), stamp, oid)
 
-    def _pose_or_stack(item: object, parts: tuple[str | int, ...], match: re.Match, stamp: int) -> bool:
+    def _pose_or_stack(
+        item: object, parts: tuple[str | int, ...], match: re.Match, stamp: int, oid: str | None
+    ) -> bool:
         if _is_pose_dict(item) or _is_matrix(item):
-            found.append(_ref(item, parts, match, stamp))
+            found.append(_ref(item, parts, match, stamp, oid))
             return True
         if isinstance(item, list) and item and all(_is_pose_dict(p) or _is_matrix(p) for p in item):
             for i, pose in enumerate(item):
-                found.append(_ref(pose, (*parts, i), match, stamp))
+                found.append(_ref(pose, (*parts, i), match, stamp, oid))
             return True
         return False
 
-    def _ref(item: dict | list, parts: tuple[str | int, ...], match: re.Match, stamp: int) -> PoseRef:
+    def _ref(
+        item: dict | list, parts: tuple[str | int, ...], match: re.Match, stamp: int, oid: str | None
+    ) -> PoseRef:
         if isinstance(item, dict):
             stamp = _stamp_of(item, stamp)
-        return PoseRef(parts, match["parent"], match["child"], item, stamp)
+        return PoseRef(parts, match["parent"], match["child"], item, stamp, oid)
 
-    visit(doc, (), 0)
+    visit(doc, (), 0, None)
     return found
 
 

@@ -85,9 +85,10 @@ def test_targets_match_the_true_objects_in_yaml_and_mcap(session, tmp_path):
         json.loads(m.data)
         for _, _, m in make_reader(io.BytesIO(out_mcap.read_bytes())).iter_messages(topics=["/tf"])
     ]
-    grasps = [m for m in tfs if (m["parent_frame_id"], m["child_frame_id"]) == ("base", "grasp")]
-    assert len(grasps) == 4
-    for m, t in zip(grasps, doc["targets"], strict=True):
+    # one frame per object, so Foxglove shows every target at once
+    grasps = {m["child_frame_id"]: m for m in tfs if m["parent_frame_id"] == "base"}
+    for t in doc["targets"]:
+        m = grasps[f"grasp_{t['object_id']}"]
         assert [m["translation"][k] for k in "xyz"] == t["base_T_grasp"]["translation_m"]
 
 
