@@ -74,9 +74,10 @@ class Recording(abc.ABC):
     def _pose_messages(self, topic: str) -> Iterator[tuple[int, str, list, list]]:
         """``(stamp_ns, frame_id, translation_m, quat_xyzw)`` per message on a pose topic.
 
-        Readers whose ``_pose_topics`` can be non-empty override this.
+        None by default, to match :meth:`_pose_topics`; readers whose
+        recordings hold pose topics override both.
         """
-        raise NotImplementedError
+        return iter(())
 
     def _default_frames(self) -> tuple[str, str] | None:
         """(base, flange) the recording declares, if it does."""
