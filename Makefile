@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    := out
 SEED   := 0
 
-.PHONY: all venv test demo lint bench sample-data clean
+.PHONY: all venv test test-all demo lint bench sample-data clean
 
 all: test
 
@@ -18,8 +18,17 @@ $(STAMP): pyproject.toml constraints.txt
 
 venv: $(STAMP)
 
+# One BLAS thread per test process: two xdist workers share the cores instead of fighting over them.
+PYTEST := OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -p no:cacheprovider \
+	-n auto --dist loadfile
+
+# The default suite; the seeded Monte-Carlo tests at their full seed counts are marked `slow`.
 test: venv
-	$(BIN)/python -m pytest -q -p no:cacheprovider
+	$(PYTEST)
+
+# Everything, the `slow` tests included.
+test-all: venv
+	$(PYTEST) -m ''
 
 lint: venv
 	$(BIN)/ruff check handeye_cli tests bench

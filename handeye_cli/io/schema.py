@@ -1,4 +1,4 @@
-"""Artefact schemas: find, load and apply ``<kind>.v<N>.json`` (style.md section 3).
+"""Artefact schemas: find, load and apply ``<kind>.v<N>.json`` (docs/pipeline.md#artefacts-and-schemas).
 
 Every artefact is a plain JSON-compatible dict whose ``schema`` key reads
 ``handeye/<kind>/<version>``. :func:`validate` is the single gate every
@@ -14,7 +14,7 @@ artefact passes on read and on write; it checks, in this order:
    bad quaternions and non-orthonormal rotations that no JSON Schema can see.
 
 Each failure is one :class:`~handeye_cli.errors.InputError` line shaped
-``<file>: <json path>: <what is wrong>`` (style.md section 5).
+``<file>: <json path>: <what is wrong>`` (docs/pipeline.md#exit-codes-and-errors).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from handeye_cli.errors import InputError
 #: Schemas shipped with the package (``handeye_cli/schemas`` links to the repository's ``schemas/``).
 SCHEMA_DIR = Path(__file__).resolve().parent.parent / "schemas"
 
-#: Key naming one rigid transform, ``a_T_b`` maps points in frame b into frame a (style.md section 2).
+#: Key naming one rigid transform, ``a_T_b`` maps points in frame b into frame a (docs/frames.md).
 POSE_KEY = re.compile(r"^(?P<parent>[A-Za-z0-9]+)_T_(?P<child>[A-Za-z0-9]+)$")
 
 _SCHEMA_ID = re.compile(r"^handeye/(?P<kind>[a-z][a-z0-9_]*)/(?P<version>[1-9][0-9]*)$")
@@ -77,8 +77,8 @@ def _catalog(schema_dir: Path) -> _Catalog:
             continue
         data = entry.read_bytes()
         contents = json.loads(data)
-        # A broken schema is a bug in handeye, not bad input: SchemaError keeps its traceback.
-        jsonschema.Draft202012Validator.check_schema(contents)
+        # The schemas themselves are checked once, by the tests (tests/io/test_schema.py), not on
+        # every run: check_schema over all of them cost 0.6 s of each CLI call.
         resource = referencing.Resource.from_contents(contents, default_specification=DRAFT202012)
         resources.append((contents.get("$id", entry.resolve().as_uri()), resource))
         # Only a schema that constrains the `schema` key describes an artefact; the others

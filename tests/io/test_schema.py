@@ -226,3 +226,20 @@ def test_load_schema_returns_a_fresh_copy():
 def test_load_schema_of_unknown_version():
     with pytest.raises(InputError, match="no schema for handeye/example/3"):
         schema.load_schema("example", 3, SCHEMAS)
+
+
+@pytest.mark.parametrize("path", sorted(schema.SCHEMA_DIR.glob("*.json")), ids=lambda p: p.name)
+def test_every_shipped_schema_is_a_valid_draft_2020_12_schema(path):
+    """Checked here once, not at run time (each CLI call used to spend 0.6 s on it)."""
+    import json
+
+    import jsonschema
+
+    jsonschema.Draft202012Validator.check_schema(json.loads(path.read_bytes()))
+
+
+def test_a_broken_schema_is_caught_by_the_check():
+    import jsonschema
+
+    with pytest.raises(jsonschema.exceptions.SchemaError):
+        jsonschema.Draft202012Validator.check_schema({"type": "no-such-type"})
