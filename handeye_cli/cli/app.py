@@ -1,4 +1,4 @@
-"""The `handeye` command: one subcommand per pipeline stage (pipeline.md).
+"""The `handeye` command: one subcommand per pipeline stage (docs/pipeline.md#stages).
 
 Only typer is imported here; OpenCV, SciPy and mcap are imported inside
 the stage functions, so `handeye --help` starts fast.
@@ -6,11 +6,20 @@ the stage functions, so `handeye --help` starts fast.
 
 from __future__ import annotations
 
-from typing import Annotated
+import os
 
-import typer
+# Before numpy loads (the command modules import it): one BLAS/OpenMP thread per process. Our
+# linear algebra is many small problems, where BLAS threads only fight over the cores (a refined
+# solve at 200 poses took 14 s with the default threads and 3.3 s with one, same result to 1e-11);
+# parallelism comes from processes (`detect -j`). A variable set by the user wins.
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
 
-from handeye_cli import __version__
+from typing import Annotated  # noqa: E402
+
+import typer  # noqa: E402
+
+from handeye_cli import __version__  # noqa: E402
 
 app = typer.Typer(
     name="handeye",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -44,7 +45,7 @@ def test_cli_start_up_imports_no_heavy_library():
 
 
 def test_core_imports_neither_io_nor_cli_nor_typer():
-    # block typer: importing the maths must not need it (style.md section 1)
+    # block typer: importing the maths must not need it (docs/pipeline.md#code-layout)
     statement = (
         "import importlib.abc\n"
         "class Block(importlib.abc.MetaPathFinder):\n"
@@ -57,3 +58,21 @@ def test_core_imports_neither_io_nor_cli_nor_typer():
     loaded = _modules_after(statement)
     assert "handeye_cli.core.se3" in loaded and "handeye_cli.core.solve" in loaded
     assert not {m for m in loaded if m.startswith(("handeye_cli.io", "handeye_cli.cli"))}
+
+
+def test_the_cli_holds_blas_to_one_thread_unless_the_user_says_otherwise():
+    probe = (
+        "import handeye_cli.cli.app, numpy\n"
+        "from threadpoolctl import threadpool_info\n"
+        "print(max(i['num_threads'] for i in threadpool_info()))"
+    )
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+
+    def threads(**extra: str) -> int:
+        out = subprocess.run(
+            [sys.executable, "-c", probe], env={**env, **extra}, check=True, capture_output=True, text=True
+        ).stdout
+        return int(out)
+
+    assert threads() == 1
+    assert threads(OPENBLAS_NUM_THREADS="2", OMP_NUM_THREADS="2") == 2
