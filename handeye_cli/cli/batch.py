@@ -68,6 +68,7 @@ def batch(
         from handeye_cli.io.artefact import atomic_write_bytes, make_provenance, write_artefact
         from handeye_cli.io.yaml_codec import load
         from handeye_cli.stages import batch as stage
+        from handeye_cli.stages import batch_summary as summary_mod
 
         if not math.isfinite(jump_sigma):
             raise InputError(f"--jump-sigma {jump_sigma}: expected a finite number")
@@ -101,9 +102,9 @@ def batch(
             provenance=prov,
             log=lambda message: log(message, quiet),
         )
-        atomic_write_bytes(output / "summary.csv", stage.summary_csv(summary["rows"]))
+        atomic_write_bytes(output / "summary.csv", summary_mod.summary_csv(summary["rows"]))
         write_artefact(output / "summary.yaml", summary)
-        atomic_write_bytes(output / "drift.png", stage.drift_png(rows))
+        atomic_write_bytes(output / "drift.png", summary_mod.drift_png(rows))
         counts = ", ".join(f"{n} {status}" for status, n in summary["status_counts"].items())
         log(f"{summary['sessions']} sessions: {counts}; summary in {output / 'summary.csv'}", quiet)
         for jump in summary["jumps"]:
