@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    := out
 SEED   := 0
 
-.PHONY: all venv test test-all demo lint bench sample-data clean
+.PHONY: all venv test test-all demo lint bench validate sample-data clean
 
 all: test
 
@@ -36,6 +36,11 @@ lint: venv
 
 bench: venv
 	$(BIN)/python bench/bench.py
+
+# Every real set of ../shared/real-data from its own files through the CLI, next to the published
+# results and OpenCV's methods: writes docs/validation.md (says so and exits 0 without ../shared).
+validate: venv
+	$(BIN)/python bench/validate.py
 
 # The demo works on copies in $(OUT)/ and never touches sample_data/.
 # The whole pipeline on both sample sessions: detect, filter, solve, evaluate, grasp.

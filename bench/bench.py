@@ -227,14 +227,28 @@ def bench_detect() -> None:
 
 
 def main() -> None:
+    from bench_batch import bench_batch
+    from bench_evaluate import bench_evaluate
+    from bench_intrinsics import bench_intrinsics
+    from bench_large import bench_large
     from plan_bench import bench_plan
 
     bench_startup()
     bench_solvers()
     bench_4dof()
     bench_plan()
+    bench_large()
+    bench_evaluate()
+    print("## intrinsics: ours against cv2.calibrateCamera on the same corners (plumb_bob)\n")
+    bench_intrinsics()
+    print()
     bench_detect()
+    from bench_detect import main as bench_detect_200  # 200 frames against the bare OpenCV loop
+
+    bench_detect_200()
     bench_render()
+    # 1,000 sessions is the size; BENCH_BATCH_SESSIONS sets it (each session is solve + evaluate)
+    bench_batch(int(os.environ.get("BENCH_BATCH_SESSIONS", "1000")))
 
 
 if __name__ == "__main__":

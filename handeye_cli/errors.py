@@ -1,4 +1,4 @@
-"""Errors that reach the user as one line and an exit code (pipeline.md)."""
+"""Errors that reach the user as one line and an exit code (docs/pipeline.md#exit-codes-and-errors)."""
 
 
 class HandeyeError(Exception):

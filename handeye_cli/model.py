@@ -17,7 +17,7 @@ from handeye_cli.errors import InputError
 
 
 class Configuration(StrEnum):
-    """Where the camera sits (handeye-math.md section 2)."""
+    """Where the camera sits (docs/frames.md#the-two-configurations)."""
 
     eye_in_hand = "eye_in_hand"  # camera on the flange: X = flange_T_cam, Y = base_T_target
     eye_to_hand = "eye_to_hand"  # camera fixed: X = base_T_cam, Y = flange_T_target

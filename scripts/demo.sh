@@ -23,4 +23,12 @@ run() {  # name recording ground_truth objects grasp-workspace-options...
 run e2h_parallel4 session.mcap session.ground_truth.yaml session.objects.yaml --workspace "$OUT/e2h_parallel4/poses.yaml"
 # the arm's reach, as a box in its base frame
 run eih_arm6_stereo session session/ground_truth.yaml session/objects.yaml --workspace-box-mm 200,800,-500,500,-50,700
+# intrinsics then hand-eye from one recording: the rig calibrated from the session's own views
+o=$OUT/eih_arm6_stereo_own_intrinsics
+mkdir -p "$o"
+echo; echo "=== eih_arm6_stereo: intrinsics from the recording, then detect, filter, solve with them"
+"$HANDEYE" intrinsics sample_data/eih_arm6_stereo/session -o "$o/cameras.yaml" --coverage "$o/coverage.png"
+"$HANDEYE" detect sample_data/eih_arm6_stereo/session --intrinsics "$o/cameras.yaml" -o "$o/detections.yaml"
+"$HANDEYE" filter "$o/detections.yaml" -o "$o/poses.yaml"
+"$HANDEYE" solve "$o/poses.yaml" -o "$o/calibration.yaml"
 echo; echo "reports (YAML + Markdown), plots (PNG) and ROS launch files are in $OUT/"

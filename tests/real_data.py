@@ -1,7 +1,7 @@
 """Real recordings from public projects (../shared/real-data), as pose-pair tables.
 
 Each loader turns one recording into the plain pose-pair table of
-pose-pairs.md, following the conventions its PROVENANCE.md states, so the
+docs/pose-pairs.md, following the conventions its PROVENANCE.md states, so the
 tests feed it through the same reader as a user's file. Nothing is copied
 into the project: the files are read where they lie, and the tests skip
 with a reason where ../shared is absent (a user's clone).

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
+import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
@@ -15,15 +17,19 @@ from handeye_cli.errors import HandeyeError
 
 
 def _load_config(ctx: typer.Context, value: Path | None) -> Path | None:
-    """``--config stage.yaml``: option values keyed by option name, as defaults (style.md section 4)."""
+    """``--config stage.yaml``: option values keyed by option name, as defaults (docs/pipeline.md)."""
     if value is None:
         return None
-    import yaml
+
+    from handeye_cli.errors import InputError
+    from handeye_cli.io import yaml_codec
 
     try:
-        doc = yaml.safe_load(value.read_bytes())
-    except (OSError, yaml.YAMLError) as err:
-        _fail(f"{value}: cannot read the config ({' '.join(str(err).split())})")
+        doc = yaml_codec.load_any(value.read_bytes(), str(value))
+    except OSError as err:
+        _fail(f"{value}: cannot read the config ({err.strerror or err})")
+    except InputError as err:
+        _fail(f"cannot read the config: {' '.join(str(err).split())}")
     if not isinstance(doc, dict):
         _fail(f"{value}: expected a mapping of option names to values")
     names = {p.name for p in ctx.command.params if p.param_type_name == "option"} - {"config"}
@@ -43,7 +49,9 @@ def _fail(message: str) -> None:
     raise typer.Exit(2)
 
 
-Seed = Annotated[int, typer.Option("--seed", help="Seed of every random draw (recorded in provenance).")]
+Seed = Annotated[
+    int, typer.Option("--seed", help="Seed of every random draw, 0 to 2**63-1 (recorded in provenance).")
+]
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="No progress or summary on stderr.")]
 ConfigFile = Annotated[
     Path | None,
@@ -126,3 +134,147 @@ def invocation(ctx: typer.Context, stage: str) -> tuple[list[str], dict]:
         elif value is not None:
             argv.extend([flag, str(value)])
     return argv, params
+
+
+#: Float options that may be negative (clock offsets, heights); every other one is a size,
+#: a tolerance or a sigma, so must be >= 0. Every float option must be finite.
+SIGNED_OPTIONS = frozenset(
+    {"time_offset_ms", "target_height_mm", "target_z_in_base_mm", "camera_z_on_flange_mm"}
+)
+#: Inclusive bounds of integer options; others are counts in 0..INT_MAX.
+INT_LIMITS: dict[str, tuple[int, int]] = {
+    "seed": (0, 2**63 - 1),  # numpy seeds are non-negative; 64-bit so every codec carries it
+    "jobs": (0, 1024),
+    "candidates": (1, 10_000),  # measured: 10000 take 340 MB and ~1 min (400 by default)
+    "dof": (4, 6),
+}
+INT_MAX = 2**31 - 1
+
+
+def check_options(ctx: typer.Context) -> None:
+    """Refuse option values no stage can use: NaN, infinite, a negative size, an absurd count.
+
+    Raises
+    ------
+    InputError
+        ``--name value: must be ...``, naming the option.
+    """
+    from handeye_cli.errors import InputError
+
+    for p in ctx.command.params:
+        value = ctx.params.get(p.name)
+        flag = max(p.opts, key=len)
+        if isinstance(value, float):
+            if not math.isfinite(value):
+                raise InputError(f"{flag} {value}: must be a finite number")
+            if value < 0 and p.name not in SIGNED_OPTIONS:
+                raise InputError(f"{flag} {value}: must not be negative")
+        elif isinstance(value, int) and not isinstance(value, bool):
+            lo, hi = INT_LIMITS.get(p.name, (0, INT_MAX))
+            if not lo <= value <= hi:
+                shown = value if len(str(value)) <= 30 else f"{str(value)[:12]}...({len(str(value))} digits)"
+                raise InputError(f"{flag} {shown}: must be an integer from {lo} to {hi}")
+
+
+def _real(path: Path) -> Path:
+    return Path(os.path.realpath(path))
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)  # hard links too
+    except OSError:
+        pass
+    return _real(a) == _real(b)
+
+
+def check_paths(inputs: Iterable[Path | None], outputs: Iterable[Path | None]) -> None:
+    """Refuse outputs that would destroy an input or each other, before anything is read.
+
+    Every input must exist (so a missing file is named before any other
+    complaint). An output may not be an input (as written, through ``./``, ``..``,
+    a symlink or a hard link), lie inside an input folder (a recording), be a
+    folder holding an input, or be another output of the same command. ``-``
+    (stdin/stdout) is not a file and is skipped.
+
+    Raises
+    ------
+    InputError
+        Naming the output and the input it would overwrite.
+    """
+    from handeye_cli.errors import InputError
+
+    ins = [Path(p) for p in inputs if p is not None and str(p) != "-"]
+    outs = [Path(p) for p in outputs if p is not None and str(p) != "-"]
+    for inp in ins:
+        if not inp.exists():
+            raise InputError(f"{inp}: no such file")
+    for k, out in enumerate(outs):
+        real_out = _real(out)
+        for inp in ins:
+            real_in = _real(inp)
+            if _same(out, inp):
+                raise InputError(
+                    f"{out}: is the input {inp}; writing it would destroy the input (choose another -o)"
+                )
+            if inp.is_dir() and real_out.is_relative_to(real_in):
+                raise InputError(f"{out}: is inside the input folder {inp}; write it elsewhere")
+            if real_in.is_relative_to(real_out):
+                raise InputError(f"{out}: holds the input {inp}; replacing it would destroy the input")
+        for other in outs[:k]:
+            if _same(out, other):
+                raise InputError(f"{out}: is also {other}; each output of a command needs its own file")
+
+
+def check_command(
+    ctx: typer.Context, *, inputs: Iterable[Path | None] = (), outputs: Iterable[Path | None] = ()
+) -> None:
+    """The checks every command makes first: option values (:func:`check_options`), then paths
+    (:func:`check_paths`); call it inside :func:`stage_errors` before reading anything."""
+    check_options(ctx)
+    check_paths(inputs, outputs)
+
+
+def read_static_tf(path: Path) -> object:
+    """``--static-tf FILE``: fixed links ``{parent, child, translation_m, quat_xyzw}``, checked now.
+
+    The links are checked as they are read (a list, or under ``transforms``; each pose valid),
+    not when a recording first needs its tf tree, so a bad file is refused even when the
+    recording carries its robot poses on a pose topic.
+
+    Raises
+    ------
+    InputError
+        Naming the file and the entry that is not a link.
+    """
+    from handeye_cli.io.artefact import read_bytes
+    from handeye_cli.io.readers.tf import TfBuilder
+    from handeye_cli.io.yaml_codec import load_any
+
+    links = load_any(read_bytes(path), str(path))
+    TfBuilder(str(path)).add_static(links, name=str(path))
+    return links
+
+
+def read_board(path: Path) -> object:
+    """``--board FILE``: a board spec, or a scenario or recording naming one under ``board:``.
+
+    Raises
+    ------
+    InputError
+        Naming the file: bad YAML, not a mapping, or an invalid board.
+    """
+    from handeye_cli.convert import board_from_dict
+    from handeye_cli.errors import InputError
+    from handeye_cli.io.artefact import read_bytes
+    from handeye_cli.io.yaml_codec import load_any
+
+    spec = load_any(read_bytes(path), str(path))
+    spec = spec.get("board", spec) if isinstance(spec, dict) else spec
+    if not isinstance(spec, dict):
+        raise InputError(f"{path}: expected a board mapping (type, squares_x, squares_y, square_mm, ...)")
+    try:
+        return board_from_dict(spec)
+    except InputError as err:  # the board checks know no file name
+        raise InputError(f"{path}: {err}") from err

@@ -52,7 +52,7 @@ def _root(
 
 def _register() -> None:
     # each module adds its command to `app`; imports stay cheap (typer, pathlib)
-    from handeye_cli.cli import batch, detect, evaluate, filter, grasp, plan, simulate, solve  # noqa: F401
+    from handeye_cli.cli import batch, detect, evaluate, filter, grasp, intrinsics, plan, simulate, solve  # noqa: F401
 
 
 _register()

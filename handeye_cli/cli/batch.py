@@ -7,12 +7,13 @@ from typing import Annotated
 
 import typer
 
-from handeye_cli.cli._common import Quiet, log, stage_errors
+from handeye_cli.cli._common import Quiet, check_command, log, stage_errors
 from handeye_cli.cli.app import app
 
 
 @app.command(short_help="Re-solve an archive of sessions. e.g. handeye batch sessions/ -o results/")
 def batch(
+    ctx: typer.Context,
     archive: Annotated[
         Path,
         typer.Argument(
@@ -70,14 +71,13 @@ def batch(
         from handeye_cli.stages import batch as stage
         from handeye_cli.stages import batch_summary as summary_mod
 
+        check_command(ctx, inputs=[archive, pipeline], outputs=[output])
         if not math.isfinite(jump_sigma):
             raise InputError(f"--jump-sigma {jump_sigma}: expected a finite number")
         if output.exists() and not output.is_dir():
             raise InputError(f"{output}: exists and is not a folder")
         if not output.resolve().parent.is_dir():
             raise InputError(f"{output}: cannot write, directory '{output.resolve().parent}' does not exist")
-        if archive.exists() and output.resolve() == archive.resolve():
-            raise InputError(f"{output}: is the archive itself; write the results elsewhere")
         plan = stage.Pipeline()
         if pipeline is not None:
             from handeye_cli.io.artefact import read_bytes

@@ -4,14 +4,35 @@ from __future__ import annotations
 
 import os
 import sys
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from handeye_cli.cli._common import ConfigFile, Quiet, check_output_path, invocation, log, stage_errors
+from handeye_cli.cli._common import (
+    ConfigFile,
+    Quiet,
+    check_command,
+    check_output_path,
+    invocation,
+    log,
+    read_board,
+    read_static_tf,
+    stage_errors,
+)
+from handeye_cli.cli._pose_options import LengthUnit, RobotPoses
 from handeye_cli.cli.app import app
 from handeye_cli.model import Configuration
+
+
+class Layout(StrEnum):
+    """Folder layouts (io/readers/folder.py)."""
+
+    visp = "visp"
+    matrices = "matrices"
+    ours = "ours"
+    generic = "generic"
 
 
 @app.command(short_help="Find the board in every image. e.g. handeye detect session.mcap -o det.yaml")
@@ -48,6 +69,21 @@ def detect(
         str | None,
         typer.Option(help="Controller pose preset of a folder's CSV (kuka, fanuc, abb, ur, scara, ...)."),
     ] = None,
+    layout: Annotated[
+        Layout | None,
+        typer.Option(
+            help="A folder's layout: visp, matrices (4x4 text files), ours, generic [default: found]."
+        ),
+    ] = None,
+    intrinsics: Annotated[
+        Path | None,
+        typer.Option(
+            help="A folder's intrinsics file: OpenCV FileStorage, ROS camera_info, ViSP XML, Kalibr "
+            "camchain or .npz [default: the folder's one]."
+        ),
+    ] = None,
+    length_unit: LengthUnit = None,
+    robot_poses: RobotPoses = None,
     max_dt_ms: Annotated[
         float, typer.Option(help="Nearest robot pose to an image stamp, at most, ms.")
     ] = 10.0,
@@ -65,6 +101,13 @@ def detect(
         float, typer.Option(help="Images of a rig this close in time form one frame, ms.")
     ] = 5.0,
     jobs: Annotated[int, typer.Option("--jobs", "-j", help="Worker processes [default: all cores].")] = 0,
+    detector_config: Annotated[
+        Path | None,
+        typer.Option(
+            help="YAML of marker detector settings: min_markers, max_reproj_rms_px, refine_markers, "
+            "cv2.aruco.DetectorParameters names (docs/boards.md)."
+        ),
+    ] = None,
     config: ConfigFile = None,
     quiet: Quiet = False,
 ) -> None:
@@ -83,14 +126,15 @@ def detect(
         from handeye_cli.io.recording import read_manifest
         from handeye_cli.stages import detect as stage
 
+        check_command(ctx, inputs=[recording, board, static_tf, intrinsics], outputs=[output])
+        if str(recording) == "-":
+            raise InputError("-: a recording cannot be read from stdin; give its file or folder")
         check_output_path(output)
         argv, params = invocation(ctx, "detect")
         inputs: dict = {str(recording): recording}
         manifest = read_manifest(recording) or {}
         if board is not None:
-            spec = _read_yaml(board, "a board mapping (type, squares_x, squares_y, square_mm, ...)")
-            # a scenario or recording file names its board under `board:`
-            board_spec = board_from_dict(spec.get("board", spec) if isinstance(spec, dict) else spec)
+            board_spec = read_board(board)  # a board spec, or a scenario / recording naming one
             inputs[str(board)] = board
         elif "board" in manifest:
             board_spec = board_from_dict(manifest["board"])
@@ -103,11 +147,7 @@ def detect(
             raise InputError(
                 f"{recording}: the recording does not say eye_in_hand or eye_to_hand; pass --configuration"
             )
-        links = (
-            _read_yaml(static_tf, "a list of links {parent, child, translation_m, quat_xyzw}")
-            if static_tf
-            else None
-        )
+        links = read_static_tf(static_tf) if static_tf else None
         rec = open_recording(
             recording,
             image_topics=image_topic or None,
@@ -116,9 +156,21 @@ def detect(
             pose_topic=pose_topic,
             static_tf=links,
             pose_format=pose_format,
+            layout=layout.value if layout else None,
+            length_unit=length_unit.value if length_unit else None,
+            robot_poses=robot_poses.value if robot_poses else None,
+            intrinsics=intrinsics,
         )
+        if intrinsics is not None:
+            inputs[str(intrinsics)] = intrinsics
         for warning in rec.warnings:
             log(f"warning: {warning}", quiet)
+        for note in getattr(rec, "notes", []):
+            log(f"note: {note}", quiet)
+        known_cameras = manifest.get("cameras") or _rig_entries(getattr(rec, "rig", {}))
+        if intrinsics is not None and getattr(rec, "rig", None):  # the --intrinsics file's rig wins
+            rig = {e["camera_id"]: e for e in _rig_entries(rec.rig)}
+            known_cameras = [{**c, **rig.pop(c["camera_id"], {})} for c in known_cameras] + list(rig.values())
         options = stage.DetectOptions(
             max_dt_ms=max_dt_ms,
             max_speed_mm_s=max_speed_mm_s,
@@ -126,6 +178,7 @@ def detect(
             time_offset_ms=None if estimate_time_offset else time_offset_ms,
             sync_tol_ms=sync_tol_ms,
             jobs=jobs or os.cpu_count() or 1,
+            detector_config=_detector_config(detector_config, inputs),
         )
         prov = make_provenance(argv, params, inputs)
         with _progress(quiet) as advance:
@@ -136,7 +189,7 @@ def detect(
                 provenance=prov,
                 configuration=cfg,
                 constraints=manifest.get("constraints"),
-                known_cameras=manifest.get("cameras"),
+                known_cameras=known_cameras,
                 robot=manifest.get("robot"),
                 progress=advance,
             )
@@ -144,17 +197,30 @@ def detect(
         log(stage.summary(doc), quiet)
 
 
+def _rig_entries(rig: dict) -> list[dict]:
+    """A folder's rig transforms (a Kalibr camchain's) as the manifest's camera entries carry them."""
+    from handeye_cli.model import pose_to_dict
+
+    return [{"camera_id": cid, "cam0_T_cam": pose_to_dict(T)} for cid, T in sorted(rig.items())]
+
+
+def _detector_config(path: Path | None, inputs: dict):
+    """``--detector-config``: the marker detector settings (core/markers.py), validated, or None."""
+    if path is None:
+        return None
+    from handeye_cli.core.markers import detector_config_from_dict
+
+    inputs[str(path)] = path
+    return detector_config_from_dict(_read_yaml(path, "a mapping of detector settings"), str(path))
+
+
 def _read_yaml(path: Path, expected: str) -> object:
     """A small YAML input (board spec, fixed tf links) with one-line errors."""
-    import yaml
-
     from handeye_cli.errors import InputError
     from handeye_cli.io.artefact import read_bytes
+    from handeye_cli.io.yaml_codec import load_any
 
-    try:
-        doc = yaml.safe_load(read_bytes(path))
-    except yaml.YAMLError as err:
-        raise InputError(f"{path}: not valid YAML ({' '.join(str(err).split())})") from err
+    doc = load_any(read_bytes(path), str(path))  # bounded: alias bombs, huge integers
     if not isinstance(doc, (dict, list)):
         raise InputError(f"{path}: expected {expected}")
     return doc

@@ -3,13 +3,30 @@
 from __future__ import annotations
 
 import os
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from handeye_cli.cli._common import ConfigFile, Quiet, Seed, check_output_path, invocation, log, stage_errors
+from handeye_cli.cli._common import (
+    ConfigFile,
+    Quiet,
+    Seed,
+    check_command,
+    check_output_path,
+    invocation,
+    log,
+    stage_errors,
+)
+from handeye_cli.cli._pose_options import CameraLengthUnit, CameraPosesAre, PairLengthUnit, RobotPoses
 from handeye_cli.cli.app import app
+from handeye_cli.model import Configuration
+
+
+class Refit(StrEnum):
+    linearised = "linearised"
+    exact = "exact"
 
 
 @app.command(
@@ -28,7 +45,20 @@ def evaluate(
             help="Ground truth (.yaml/.mcap) to measure errors against [default: the poses' reference]."
         ),
     ] = None,
+    configuration: Annotated[
+        Configuration | None,
+        typer.Option(
+            help="eye_in_hand or eye_to_hand, when the pose input does not say (CSV) [default: the calibration's]."
+        ),
+    ] = None,
     cv: Annotated[str, typer.Option("--cv", help="Cross-validation: loo, kfold:K or none.")] = "loo",
+    refit: Annotated[
+        Refit,
+        typer.Option(
+            help="How cross-validation folds and the poses curve are solved: linearised (one Gauss-Newton "
+            "step of the refinement from the full solution, fast) or exact (each re-solved from scratch)."
+        ),
+    ] = Refit.linearised,
     solvers: Annotated[
         str, typer.Option(help="Solvers to compare on the same poses, comma-separated, or all or none.")
     ] = "none",
@@ -48,13 +78,21 @@ def evaluate(
             help="Solve on growing numbers of poses for the error-against-poses curve and plot.",
         ),
     ] = True,
+    length_unit: PairLengthUnit = None,
+    camera_length_unit: CameraLengthUnit = None,
+    robot_poses: RobotPoses = None,
+    camera_poses_are: CameraPosesAre = None,
+    timing: Annotated[
+        bool, typer.Option("--timing", help="Print the wall time of each step on stderr.")
+    ] = False,
     seed: Seed = 0,
     config: ConfigFile = None,
     quiet: Quiet = False,
 ) -> None:
     """Measure a calibration on a pose set: loop residuals, reprojection RMS through the chain,
     repeat positioning error, errors against a known answer, cross-validation naming poses that
-    stand out, and a comparison of solvers (printed as a table, with time).
+    stand out, and a comparison of solvers (printed as a table, with time). The Markdown report holds
+    no wall times, so a re-run writes the same bytes.
 
     Example: handeye evaluate calib.yaml poses.yaml -o report.yaml --solvers all --cv kfold:5
     """
@@ -62,10 +100,13 @@ def evaluate(
         from handeye_cli.errors import InputError
         from handeye_cli.io.artefact import atomic_write_bytes, make_provenance, read_artefact, write_artefact
         from handeye_cli.io.plots import PLOTS
-        from handeye_cli.io.posepairs import read_poses
-        from handeye_cli.model import Configuration
+        from handeye_cli.io.posepairs import PairOptions, read_poses
         from handeye_cli.stages import evaluate as stage
+        from handeye_cli.stages import evaluate_report as text
 
+        clock = _Clock(timing, quiet)
+
+        check_command(ctx, inputs=[calibration, poses, ground_truth], outputs=[output, markdown])
         check_output_path(output)
         to_stdout = str(output) == "-"
         md_path = None if no_markdown else markdown or (None if to_stdout else output.with_suffix(".md"))
@@ -75,15 +116,24 @@ def evaluate(
         if plot_dir is not None and not plot_dir.is_dir():
             raise InputError(f"--plots {plot_dir}: not a directory; create it first")
         options = stage.EvaluateOptions(
-            cv=cv, solvers=stage.parse_solvers(solvers), seed=seed, curve=poses_curve
+            cv=cv, solvers=stage.parse_solvers(solvers), seed=seed, curve=poses_curve, refit=refit.value
         )
         argv, params = invocation(ctx, "evaluate")
         inputs = {str(p): p for p in (calibration, poses, ground_truth) if p is not None}
         prov = make_provenance(argv, params, inputs)
         calib = read_artefact(calibration, "calibration")
-        # a CSV table does not say its configuration: the calibration's is the one meant
-        csv_cfg = Configuration(calib["configuration"]) if poses.suffix.lower() == ".csv" else None
-        doc = read_poses(poses, provenance=prov, configuration=csv_cfg)
+        # a CSV table does not say its configuration: the calibration's is the one meant, unless given
+        cfg = configuration or (
+            Configuration(calib["configuration"]) if poses.suffix.lower() == ".csv" else None
+        )
+        doc = read_poses(
+            poses,
+            provenance=prov,
+            configuration=cfg,
+            options=PairOptions.from_params(ctx.params),
+            log=lambda message: log(message, quiet),
+        )
+        clock.lap("read the inputs")
         truth = None if ground_truth is None else read_artefact(ground_truth, "ground_truth")
         names = {"calibration": calibration.name, "poses": poses.name}
         if ground_truth is not None:
@@ -95,18 +145,38 @@ def evaluate(
             calib, doc, names=names, options=options, provenance=prov, ground_truth=truth,
             plots=tuple(plot_names.values()),
         )  # fmt: skip
+        clock.lap("measured, cross-validated and compared")
         if plot_dir is not None:
             from handeye_cli.io.plots import report_figures
 
             for key, png in report_figures(result.report, result.scene).items():
                 atomic_write_bytes(plot_dir / plot_names[key], png)
+            clock.lap("drew the plots")
         write_artefact(output, result.report)
         if md_path is not None:
             links = {
                 k: Path(os.path.relpath(plot_dir / name, md_path.resolve().parent)).as_posix()
                 for k, name in plot_names.items()
             }
-            atomic_write_bytes(md_path, stage.markdown(result.report, result.timings_s, links).encode())
+            atomic_write_bytes(md_path, text.markdown(result.report, links).encode())
         if result.report.get("comparison"):
-            log(stage.comparison_table(result.report, result.timings_s), quiet)
-        log(stage.summary(result.report), quiet)
+            log(text.comparison_table(result.report, result.timings_s), quiet)
+        log(text.summary(result.report), quiet)
+        clock.lap("wrote the report")
+
+
+class _Clock:
+    """Wall time of each step on stderr, with ``--timing`` (never in a written file)."""
+
+    def __init__(self, on: bool, quiet: bool) -> None:
+        import time
+
+        self._now = time.perf_counter
+        self._on, self._quiet = on and not quiet, quiet
+        self._last = self._now()
+
+    def lap(self, what: str) -> None:
+        now = self._now()
+        if self._on:
+            log(f"timing: {what} in {now - self._last:.2f} s", self._quiet)
+        self._last = now

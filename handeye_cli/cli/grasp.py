@@ -8,7 +8,15 @@ from typing import Annotated
 
 import typer
 
-from handeye_cli.cli._common import ConfigFile, Quiet, check_output_path, invocation, log, stage_errors
+from handeye_cli.cli._common import (
+    ConfigFile,
+    Quiet,
+    check_command,
+    check_output_path,
+    invocation,
+    log,
+    stage_errors,
+)
 from handeye_cli.cli.app import app
 
 
@@ -66,6 +74,13 @@ def grasp(
     object_sigma_mm: Annotated[
         float, typer.Option(help="1-sigma of each observed position per camera axis, mm (added to sigma_mm).")
     ] = 0.0,
+    max_distance_m: Annotated[
+        float,
+        typer.Option(
+            help="Flag targets farther than this from the base origin, m (a sanity limit: no robot "
+            "reaches 20 m; 0 turns it off)."
+        ),
+    ] = 20.0,
     config: ConfigFile = None,
     quiet: Quiet = False,
 ) -> None:
@@ -82,6 +97,7 @@ def grasp(
         from handeye_cli.io.artefact import make_provenance, read_artefact, write_artefact
         from handeye_cli.stages import grasp as stage
 
+        check_command(ctx, inputs=[calibration, objects, current_pose, workspace], outputs=[output])
         check_output_path(output)
         calib_doc = read_artefact(calibration, "calibration")
         objects_doc = read_artefact(objects, "objects")
@@ -106,6 +122,7 @@ def grasp(
             workspace=ws,
             base_T_current=current,
             object_sigma_m=object_sigma_mm / 1e3,
+            max_distance_m=max_distance_m or None,
         )
         doc = stage.run(
             calib_doc,

@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from handeye_cli.cli._common import ConfigFile, Quiet, Seed, check_output_path, invocation, log, stage_errors
+from handeye_cli.cli._common import (
+    ConfigFile,
+    Quiet,
+    Seed,
+    check_command,
+    check_output_path,
+    invocation,
+    log,
+    stage_errors,
+)
 from handeye_cli.cli.app import app
 
 
@@ -27,7 +35,9 @@ def plan(
     poses: Annotated[
         int | None, typer.Option(help="Poses to plan [default: the scenario's robot.n_poses].")
     ] = None,
-    candidates: Annotated[int, typer.Option(help="Candidate poses drawn near the ideal ones.")] = 400,
+    candidates: Annotated[
+        int, typer.Option(help="Candidate poses drawn near the ideal ones (1 to 10000).")
+    ] = 400,
     margin_px: Annotated[
         float, typer.Option(help="Every corner at least this far inside every image, px.")
     ] = 8.0,
@@ -64,9 +74,10 @@ def plan(
     """
     with stage_errors("plan"):
         from handeye_cli.errors import InputError
-        from handeye_cli.io.artefact import atomic_write_bytes, make_provenance, read_artefact, write_artefact
+        from handeye_cli.io.artefact import all_or_nothing, make_provenance, read_artefact
         from handeye_cli.stages import plan as stage
 
+        check_command(ctx, inputs=[scenario], outputs=[output, csv])
         check_output_path(output)
         if csv is not None:
             if str(csv) == "-" and str(output) == "-":
@@ -86,12 +97,8 @@ def plan(
             robot_sigma_deg=robot_sigma_deg,
         )
         result = stage.run(doc, source=str(scenario), options=options, provenance=prov)
-        write_artefact(output, result)
-        if csv is not None:
-            text = stage.csv_text(result).encode()
-            if str(csv) == "-":
-                sys.stdout.buffer.write(text)
-                sys.stdout.buffer.flush()
-            else:
-                atomic_write_bytes(csv, text)
+        with all_or_nothing() as batch:  # the plan and its CSV land together, or neither
+            batch.write_artefact(output, result)
+            if csv is not None:
+                batch.write_bytes(csv, stage.csv_text(result).encode())
         log(stage.summary(result), quiet)

@@ -8,7 +8,16 @@ from typing import Annotated
 
 import typer
 
-from handeye_cli.cli._common import ConfigFile, Quiet, Seed, check_output_path, invocation, log, stage_errors
+from handeye_cli.cli._common import (
+    ConfigFile,
+    Quiet,
+    Seed,
+    check_command,
+    check_output_path,
+    invocation,
+    log,
+    stage_errors,
+)
 from handeye_cli.cli.app import app
 
 
@@ -22,6 +31,10 @@ def _sibling(output: Path, suffix: str) -> Path:
     if output.suffix:
         return output.with_name(f"{output.stem}.{suffix}.yaml")
     return output / f"{suffix}.yaml"
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    return path.resolve().parent == folder.resolve()
 
 
 @app.command(short_help="Simulate a session with ground truth. e.g. handeye simulate sc.yaml -o s.mcap")
@@ -63,42 +76,62 @@ def simulate(
     """
     with stage_errors("simulate"):
         from handeye_cli.errors import InputError
-        from handeye_cli.io.artefact import make_provenance, read_artefact, write_artefact
+        from handeye_cli.io.artefact import all_or_nothing, make_provenance, read_artefact
         from handeye_cli.io.recording import write_recording_folder, write_recording_mcap
+        from handeye_cli.io.yaml_codec import dump as dump_yaml
         from handeye_cli.stages import simulate as stage
 
         is_folder = emit is Emit.recording and output.suffix == ""
+        to_stdout = str(output) == "-"
+        gt_path = ground_truth or (None if to_stdout else _sibling(output, "ground_truth"))
+        obj_path = objects or (None if to_stdout else _sibling(output, "objects"))
+        check_command(ctx, inputs=[scenario], outputs=[output, gt_path, obj_path])
         if emit is Emit.recording and not is_folder and output.suffix != ".mcap":
             raise InputError(f"{output}: a recording is a .mcap file or a folder (no suffix)")
-        to_stdout = str(output) == "-"
-        if to_stdout and ground_truth is None:
+        if emit is Emit.recording and to_stdout:
+            raise InputError("-o -: a recording cannot go to stdout; give a .mcap file or a folder")
+        if gt_path is None:
             raise InputError("-o -: the ground truth needs a file of its own; pass --ground-truth")
-        check_output_path(output)
+        # every output's directory must exist (or be the recording folder) before anything is done
+        for path in (output, gt_path, obj_path):
+            if path is not None and not (is_folder and _inside(path, output)):
+                check_output_path(path)
         doc = read_artefact(scenario, "scenario")
-        gt_path = ground_truth or _sibling(output, "ground_truth")
-        obj_path = objects or (None if to_stdout else _sibling(output, "objects"))
         argv, params = invocation(ctx, "simulate")
         prov = make_provenance(argv, params, {str(scenario): scenario})
         sess = stage.run(doc, source=str(scenario), seed=seed)
         log(f"simulated {len(sess.session.frames)} frames ({sess.session.scenario.name})", quiet)
 
-        if emit is Emit.recording:
-            manifest = stage.recording_doc(sess, prov, channels=not is_folder)
-            images = stage.render_images(sess)
-            writer = write_recording_folder if is_folder else write_recording_mcap
-            writer(
-                output,
-                manifest=manifest,
-                cameras=manifest["cameras"],
-                images=images,
-                robot_poses=stage.robot_stream(sess),
-            )
-        elif emit is Emit.detections:
-            write_artefact(output, stage.detections_doc(sess, prov))
-        else:
-            write_artefact(output, stage.poseset_doc(sess, prov))
-        write_artefact(gt_path, stage.ground_truth_doc(sess, prov))
-        objects_doc = stage.objects_doc(sess, prov)
-        if objects_doc is not None and obj_path is not None:
-            write_artefact(obj_path, objects_doc)
+        truth = stage.ground_truth_doc(sess, prov)
+        objects_doc = stage.objects_doc(sess, prov) if obj_path is not None else None
+        # companions: outputs inside the recording folder, written with it (and replaced with it)
+        inside = {}
+        with all_or_nothing() as batch:  # all outputs land, or none
+            for path, out_doc in ((gt_path, truth), (obj_path, objects_doc)):
+                if out_doc is None:
+                    continue
+                if is_folder and _inside(path, output):
+                    from handeye_cli.io import schema
+
+                    schema.validate(out_doc, source=str(path))
+                    inside[Path(path).name] = dump_yaml(out_doc)
+                else:
+                    batch.write_artefact(path, out_doc)
+            if emit is Emit.recording:
+                manifest = stage.recording_doc(sess, prov, channels=not is_folder)
+                images = stage.render_images(sess)
+                kwargs = {"companions": inside} if is_folder else {}
+                writer = write_recording_folder if is_folder else write_recording_mcap
+                writer(
+                    output,
+                    manifest=manifest,
+                    cameras=manifest["cameras"],
+                    images=images,
+                    robot_poses=stage.robot_stream(sess),
+                    **kwargs,
+                )
+            elif emit is Emit.detections:
+                batch.write_artefact(output, stage.detections_doc(sess, prov))
+            else:
+                batch.write_artefact(output, stage.poseset_doc(sess, prov))
         log(f"wrote {output} and {gt_path}", quiet)

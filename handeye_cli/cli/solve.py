@@ -8,7 +8,27 @@ from typing import Annotated
 
 import typer
 
-from handeye_cli.cli._common import ConfigFile, Quiet, check_output_path, invocation, log, stage_errors
+from handeye_cli.cli._common import (
+    ConfigFile,
+    Quiet,
+    check_command,
+    check_output_path,
+    invocation,
+    log,
+    stage_errors,
+)
+from handeye_cli.cli._pose_options import (
+    CameraLengthUnit,
+    CameraPoses,
+    CameraPosesAre,
+    Every,
+    MaxDtMs,
+    MinMotionDeg,
+    MinMotionMm,
+    PairLengthUnit,
+    RobotPoses,
+    TimeOffsetMs,
+)
 from handeye_cli.cli.app import app
 from handeye_cli.model import Configuration
 
@@ -90,8 +110,20 @@ def solve(
             help="Nonlinear refinement with robot-pose corrections [default: on when the pose set has corners].",
         ),
     ] = None,
-    robot_sigma_mm: Annotated[float, typer.Option(help="Robot accuracy, 1-sigma per axis, mm.")] = 0.2,
-    robot_sigma_deg: Annotated[float, typer.Option(help="Robot accuracy, 1-sigma per axis, deg.")] = 0.02,
+    robot_sigma_mm: Annotated[
+        float, typer.Option(help="Robot accuracy, 1-sigma per axis, mm (the start of --estimate-noise).")
+    ] = 0.2,
+    robot_sigma_deg: Annotated[
+        float, typer.Option(help="Robot accuracy, 1-sigma per axis, deg (the start of --estimate-noise).")
+    ] = 0.02,
+    estimate_noise: Annotated[
+        bool,
+        typer.Option(
+            "--estimate-noise/--fixed-noise",
+            help="Refinement: estimate the robot's and the camera's noise from the residuals "
+            "(variance components), or trust the sigmas given.",
+        ),
+    ] = True,
     cam_sigma_mm: Annotated[
         float | None, typer.Option(help="Board pose accuracy, mm [default: from the linear residuals].")
     ] = None,
@@ -111,6 +143,13 @@ def solve(
         Systematic, typer.Option(help="Systematic robot error model estimated in the refinement.")
     ] = Systematic.none,
     pairs: Annotated[Pairs, typer.Option(help="Motion pairs of the linear solvers.")] = Pairs.all,
+    convention_check: Annotated[
+        bool,
+        typer.Option(
+            "--convention-check/--no-convention-check",
+            help="Pose-pair tables: stop (exit 2) when inverted poses or mm-for-m fit better, as filter does.",
+        ),
+    ] = True,
     export: Annotated[
         Export, typer.Option(help="Also write a ROS 2 static-transform launch file.")
     ] = Export.none,
@@ -118,6 +157,22 @@ def solve(
         str | None, typer.Option(help="ROS parent frame [base_link or tool0].")
     ] = None,
     ros_child_frame: Annotated[str, typer.Option(help="ROS child frame.")] = "camera_optical_frame",
+    length_unit: PairLengthUnit = None,
+    camera_length_unit: CameraLengthUnit = None,
+    robot_poses: RobotPoses = None,
+    camera_poses_are: CameraPosesAre = None,
+    camera_poses: CameraPoses = None,
+    every: Every = None,
+    min_motion_deg: MinMotionDeg = None,
+    min_motion_mm: MinMotionMm = None,
+    max_dt_ms: MaxDtMs = None,
+    time_offset_ms: TimeOffsetMs = None,
+    max_distance_m: Annotated[
+        float,
+        typer.Option(
+            help="Refuse a camera or board farther than this from the robot, m (a sanity limit; 0: none)."
+        ),
+    ] = 20.0,
     config: ConfigFile = None,
     quiet: Quiet = False,
 ) -> None:
@@ -131,13 +186,22 @@ def solve(
     """
     with stage_errors("solve"):
         from handeye_cli.io.artefact import atomic_write_bytes, make_provenance, write_artefact
-        from handeye_cli.io.posepairs import read_poses
+        from handeye_cli.io.posepairs import PairOptions, read_poses
         from handeye_cli.stages import solve as stage
 
+        check_command(ctx, inputs=[poses, camera_poses], outputs=[output])
         check_output_path(output)
         argv, params = invocation(ctx, "solve")
-        prov = make_provenance(argv, params, {str(poses): poses})
-        doc = read_poses(poses, provenance=prov, configuration=configuration)
+        prov = make_provenance(argv, params, {str(p): p for p in (poses, camera_poses) if p is not None})
+        doc = read_poses(
+            poses,
+            provenance=prov,
+            configuration=configuration,
+            options=PairOptions.from_params(ctx.params),
+            log=lambda message: log(message, quiet),
+        )
+        if convention_check and doc.get("provenance") is prov:  # a pose-pair table, not checked by filter
+            stage.check_conventions(doc, str(poses), dof)
         options = stage.SolveOptions(
             solver=solver.value,
             dof=dof,
@@ -158,8 +222,10 @@ def solve(
             corner_sigma_px=corner_sigma_px,
             estimate_rig=estimate_rig,
             systematic=systematic.value,
+            estimate_noise=estimate_noise,
         )
         calib = stage.run(doc, source=str(poses), options=options, provenance=prov)
+        stage.check_distances(calib, str(poses), max_distance_m)
         write_artefact(output, calib)
         if export is Export.ros:
             default_parent = "base_link" if calib["configuration"] == "eye_to_hand" else "tool0"

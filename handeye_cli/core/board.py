@@ -1,4 +1,4 @@
-"""Calibration-board geometry, and THE target frame (recordings.md, "Boards and the target frame").
+"""Calibration-board geometry, and THE target frame (docs/boards.md).
 
 The target frame
 ----------------
@@ -11,11 +11,32 @@ The target frame
 * Asymmetric circle grid: the origin is the first circle's centre and the
   circles are where OpenCV's calibration sample puts them, circle ``j`` of
   row ``i`` at ``((2 j + i mod 2) s, i s, 0)`` with id ``i squares_x + j``.
+* Marker boards (``aruco_marker``, ``aruco_grid``, ``aprilgrid``): the
+  origin is the outer top-left corner of the top-left marker as printed
+  (upright), x along a row of ``squares_x`` markers, y down the
+  ``squares_y`` rows; marker ``m`` at column ``c``, row ``r`` has its
+  corners, in OpenCV's order (top-left, top-right, bottom-right,
+  bottom-left of the upright marker), at ``(c p, r p) + (0, 0), (L, 0),
+  (L, L), (0, L)`` with pitch ``p = square_mm`` and side ``L = marker_mm``;
+  corner ``k`` has point id ``4 m + k``. This is ``cv2.aruco.GridBoard``'s
+  frame. For ``aruco_grid`` marker ``m`` is at row-major position ``m``
+  (dictionary id ``first_marker_id + m``); for ``aprilgrid`` ``m`` is the
+  Kalibr tag index, counted row by row from the bottom-left tag (Kalibr's
+  layout), so tag ``m`` sits at column ``m mod squares_x`` and row
+  ``squares_y - 1 - m // squares_x`` from the top. Kalibr's own target
+  frame has its origin at the bottom-left corner of tag 0, y up and z out
+  of the print: ``kalibr_T_target`` (``aprilgrid_kalibr_T_target``) is a
+  half turn about x.
 * ``z = x cross y`` points into the plate, away from the printed face, so a
   camera looking straight at the print (x right, y down, z forward) sees
   ``cam_T_target`` with a rotation close to identity.
 
-Board sizes count squares, never inner corners; the target frame is metres.
+Board sizes count squares (markers for marker boards), never inner corners;
+the target frame is metres. Chessboards whose two inner-corner counts are
+both odd or both even map onto themselves, colours included, under a half
+turn about the pattern's centre
+(``half_turn_permutation``): the image alone cannot tell their origin
+corner from the opposite one, and ``symmetry.py`` decides over the session.
 OpenCV is imported inside the functions that need it.
 """
 
@@ -29,7 +50,9 @@ import numpy as np
 
 from handeye_cli.errors import InputError
 
-BOARD_TYPES = ("chessboard", "charuco", "circles_asymmetric")
+BOARD_TYPES = ("chessboard", "charuco", "circles_asymmetric", "aruco_marker", "aruco_grid", "aprilgrid")
+#: Boards whose points are ArUco / AprilTag marker corners.
+MARKER_BOARDS = ("aruco_marker", "aruco_grid", "aprilgrid")
 
 #: OpenCV's predefined ArUco dictionaries and their marker counts.
 DICTIONARY_SIZES = {
@@ -41,6 +64,8 @@ DICTIONARY_SIZES = {
     "DICT_APRILTAG_36h11": 587,
     "DICT_ARUCO_MIP_36h12": 250,
 }
+#: Kalibr's AprilGrid keys (target YAML of ``kalibr_calibrate_cameras``), read by ``from_dict``.
+KALIBR_KEYS = ("target_type", "tagRows", "tagCols", "tagSize", "tagSpacing")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -50,19 +75,30 @@ class BoardSpec:
     Parameters
     ----------
     type : str
-        ``"chessboard"``, ``"charuco"`` or ``"circles_asymmetric"``.
+        ``"chessboard"``, ``"charuco"``, ``"circles_asymmetric"``,
+        ``"aruco_marker"`` (one marker), ``"aruco_grid"``
+        (``cv2.aruco.GridBoard``) or ``"aprilgrid"`` (Kalibr's).
     squares_x, squares_y : int
         Squares per row and rows of squares (never inner corners). For the
         circle grid: circles per row and number of rows (OpenCV's pattern size).
+        Marker boards: markers per row and rows of markers (1 x 1 for one marker).
     square_mm : float
-        Square side, or the circle grid's row spacing ``s``, mm.
+        Square side, or the circle grid's row spacing ``s``, mm. Marker grids:
+        the pitch, marker side plus gap (Kalibr: ``tagSize (1 + tagSpacing)``);
+        a single marker: its side.
     marker_mm : float or None
-        ArUco marker side (ChArUco, required), or circle diameter (circle grid,
+        ArUco marker side (ChArUco and marker boards, required; the black
+        border included, Kalibr's ``tagSize``), or circle diameter (circle grid,
         default half the spacing), mm. Ignored by chessboards.
     dictionary : str or None
-        ArUco dictionary name, e.g. ``"DICT_5X5_100"`` (ChArUco, required).
+        Any ``cv2.aruco`` predefined dictionary name, e.g. ``"DICT_5X5_100"``
+        (ChArUco and marker boards, required; AprilGrid default
+        ``"DICT_APRILTAG_36h11"``).
     first_marker_id : int
-        Id of the first ArUco marker (ChArUco).
+        Id of the first marker (ChArUco, grids); a single marker's id.
+    marker_border_bits : int or None
+        Black border of a marker, in bits: 1 (OpenCV's default), 2 for
+        Kalibr's AprilGrid (its ``blackTagBorder``).
     legacy_pattern : bool
         ChArUco layout of OpenCV < 4.6 for even row counts.
     margin_mm : float or None
@@ -72,24 +108,30 @@ class BoardSpec:
     ------
     InputError
         On unknown types or dictionaries, non-positive sizes, markers not
-        smaller than the squares, or boards symmetric under a half turn.
+        smaller than the squares, or square chessboards (ambiguous under a
+        quarter turn).
     """
 
-    type: str  # chessboard | charuco | circles_asymmetric
-    squares_x: int  # squares per row (circle grid: circles per row)
-    squares_y: int  # rows of squares (circle grid: rows of circles)
-    square_mm: float  # square side (circle grid: row spacing), mm
+    type: str  # one of BOARD_TYPES
+    squares_x: int  # squares per row (circle grid: circles per row; marker boards: markers per row)
+    squares_y: int  # rows of squares (circle grid: rows of circles; marker boards: rows of markers)
+    square_mm: float  # square side (circle grid: row spacing; marker grids: pitch), mm
     marker_mm: float | None = None  # ArUco marker side (circle grid: circle diameter), mm
-    dictionary: str | None = None  # ArUco dictionary name (ChArUco)
-    first_marker_id: int = 0  # id of the first ArUco marker (ChArUco)
+    dictionary: str | None = None  # ArUco dictionary name (ChArUco, marker boards)
+    first_marker_id: int = 0  # id of the first ArUco marker (ChArUco, grids; the single marker's id)
     legacy_pattern: bool = False  # pre-4.6 ChArUco layout for even row counts
     margin_mm: float | None = None  # white border around the pattern, mm; default one square
+    marker_border_bits: int | None = None  # marker black border, bits; default 1 (AprilGrid 2)
 
     def __post_init__(self) -> None:
         if self.type not in BOARD_TYPES:
             raise InputError(f"board: unknown type {self.type!r} (known: {', '.join(BOARD_TYPES)})")
         name = f"board ({self.type})"
-        for key in ("squares_x", "squares_y", "first_marker_id"):
+        if self.marker_border_bits is None:
+            object.__setattr__(self, "marker_border_bits", 2 if self.type == "aprilgrid" else 1)
+        if self.type == "aprilgrid" and self.dictionary is None:
+            object.__setattr__(self, "dictionary", "DICT_APRILTAG_36h11")
+        for key in ("squares_x", "squares_y", "first_marker_id", "marker_border_bits"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int | np.integer):
                 raise InputError(f"{name}: {key} must be an integer, got {value!r}")
@@ -116,10 +158,16 @@ class BoardSpec:
             raise InputError(f"{name}: square_mm must be positive, got {self.square_mm}")
         if self.margin_mm < 0:
             raise InputError(f"{name}: margin_mm must not be negative, got {self.margin_mm}")
+        if self.squares_x * self.squares_y > 10_000:  # sanity limit (issue 12): 100x100 is a large board
+            raise InputError(f"{name}: {self.squares_x}x{self.squares_y} squares: at most 10000 squares")
+        if not 1 <= self.marker_border_bits <= 4:
+            raise InputError(f"{name}: marker_border_bits must be 1..4, got {self.marker_border_bits}")
         if self.type == "chessboard":
             self._check_chessboard(name)
         elif self.type == "charuco":
             self._check_charuco(name)
+        elif self.type in MARKER_BOARDS:
+            self._check_markers(name)
         else:
             self._check_circles(name)
 
@@ -131,16 +179,14 @@ class BoardSpec:
                 f"{name}: {self.squares_x}x{self.squares_y} squares is too small; "
                 "need at least 4 squares each way (3 inner corners)"
             )
-        if nx % 2 == ny % 2:
+        if nx == ny:
             raise InputError(
-                f"{name}: {self.squares_x}x{self.squares_y} squares ({nx}x{ny} inner corners) is symmetric "
-                "under a half turn, so its corner order is ambiguous; use one odd and one even "
-                f"inner-corner count (e.g. {self.squares_x}x{self.squares_y + 1} squares) or a charuco board"
+                f"{name}: {self.squares_x}x{self.squares_y} squares is square, so even a quarter turn maps "
+                "it onto itself and its corner order is ambiguous; use a board with different counts "
+                f"(e.g. {self.squares_x}x{self.squares_y + 1} squares) or a charuco board"
             )
 
-    def _check_charuco(self, name: str) -> None:
-        if self.squares_x < 2 or self.squares_y < 2:
-            raise InputError(f"{name}: {self.squares_x}x{self.squares_y} squares; need at least 2 each way")
+    def _check_dictionary(self, name: str) -> None:
         if self.dictionary is None:
             raise InputError(f"{name}: dictionary is required (e.g. DICT_5X5_100)")
         if self.dictionary not in DICTIONARY_SIZES:
@@ -149,12 +195,8 @@ class BoardSpec:
             )
         if self.marker_mm is None:
             raise InputError(f"{name}: marker_mm is required")
-        if not 0 < self.marker_mm < self.square_mm:
-            raise InputError(
-                f"{name}: marker_mm {self.marker_mm:g} must be positive and smaller than square_mm "
-                f"{self.square_mm:g}"
-            )
-        n_markers = self.squares_x * self.squares_y // 2
+
+    def _check_ids_fit(self, name: str, n_markers: int) -> None:
         size = DICTIONARY_SIZES[self.dictionary]
         if self.first_marker_id < 0 or self.first_marker_id + n_markers > size:
             raise InputError(
@@ -163,6 +205,32 @@ class BoardSpec:
                 "larger dictionary"
             )
 
+    def _check_charuco(self, name: str) -> None:
+        if self.squares_x < 2 or self.squares_y < 2:
+            raise InputError(f"{name}: {self.squares_x}x{self.squares_y} squares; need at least 2 each way")
+        self._check_dictionary(name)
+        if not 0 < self.marker_mm < self.square_mm:
+            raise InputError(
+                f"{name}: marker_mm {self.marker_mm:g} must be positive and smaller than square_mm "
+                f"{self.square_mm:g}"
+            )
+        self._check_ids_fit(name, self.squares_x * self.squares_y // 2)
+
+    def _check_markers(self, name: str) -> None:
+        if self.type == "aruco_marker" and (self.squares_x, self.squares_y) != (1, 1):
+            raise InputError(f"{name}: a single marker is 1x1, got {self.squares_x}x{self.squares_y}")
+        if self.squares_x < 1 or self.squares_y < 1:
+            raise InputError(f"{name}: {self.squares_x}x{self.squares_y} markers; need at least 1 each way")
+        self._check_dictionary(name)
+        if not 0 < self.marker_mm <= self.square_mm or (
+            self.type != "aruco_marker" and self.marker_mm == self.square_mm
+        ):
+            raise InputError(
+                f"{name}: marker_mm {self.marker_mm:g} must be positive and smaller than the pitch "
+                f"square_mm {self.square_mm:g} (marker side plus gap)"
+            )
+        self._check_ids_fit(name, self.squares_x * self.squares_y)
+
     def _check_circles(self, name: str) -> None:
         if self.squares_x < 2 or self.squares_y < 3:
             raise InputError(
@@ -170,7 +238,8 @@ class BoardSpec:
             )
         # Half a turn maps row i to row (rows - 1 - i) and x to (2 squares_x - 1) s - x, which
         # flips the row parity; with an even row count the rows' offsets flip too and the
-        # grid maps onto itself.
+        # grid maps onto itself. OpenCV's circle-grid finder misreads such grids (measured: 13 mm /
+        # 25 deg off at some yaws), so they are refused rather than disambiguated.
         if self.squares_y % 2 == 0:
             raise InputError(
                 f"{name}: {self.squares_x}x{self.squares_y} circles with an even number of rows is "
@@ -192,18 +261,25 @@ class BoardSpec:
         InputError
             On unknown or missing keys, or invalid values.
         """
+        if any(k in d for k in KALIBR_KEYS):
+            d = _from_kalibr(d)
         known = [f.name for f in fields(cls)]
         unknown = sorted(set(d) - set(known))
         if unknown:
             raise InputError(f"board: unknown key {unknown[0]!r} (known: {', '.join(known)})")
+        if d.get("type") == "aruco_marker":
+            d = {"squares_x": 1, "squares_y": 1, "square_mm": d.get("marker_mm"), **d}
         missing = [k for k in ("type", "squares_x", "squares_y", "square_mm") if d.get(k) is None]
         if missing:
             raise InputError(f"board: missing key {missing[0]!r}")
         return cls(**{k: v for k, v in d.items() if v is not None})
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-type mapping in field order, without ``None`` values."""
-        return {k: v for k, v in asdict(self).items() if v is not None}
+        """Plain-type mapping in field order, without ``None`` values or a default border width."""
+        out = {k: v for k, v in asdict(self).items() if v is not None}
+        if out["marker_border_bits"] == (2 if self.type == "aprilgrid" else 1):
+            del out["marker_border_bits"]
+        return out
 
     @property
     def square_m(self) -> float:
@@ -220,6 +296,11 @@ class BoardSpec:
             circle centres in OpenCV's asymmetric-grid order; metres, z = 0.
         """
         s = self.square_m
+        if self.type in MARKER_BOARDS:
+            col, row = self.marker_cells()
+            corner = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]) * (self.marker_mm / 1000.0)
+            xy = (np.column_stack([col, row]) * s)[:, None, :] + corner[None]
+            return np.column_stack([xy.reshape(-1, 2), np.zeros(4 * col.size)])
         if self.type == "circles_asymmetric":
             row, col = np.divmod(np.arange(self.squares_x * self.squares_y), self.squares_x)
             x = (2 * col + row % 2) * s
@@ -232,9 +313,62 @@ class BoardSpec:
 
     def point_ids(self) -> np.ndarray:
         """Ids of ``object_points()`` rows (ChArUco corner ids; the index for the others), shape (N,)."""
+        if self.type in MARKER_BOARDS:
+            return np.arange(4 * self.squares_x * self.squares_y)
         if self.type == "circles_asymmetric":
             return np.arange(self.squares_x * self.squares_y)
         return np.arange((self.squares_x - 1) * (self.squares_y - 1))
+
+    def marker_cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """Column and row (from the top-left) of marker ``m`` of a marker board, shapes (M,), (M,).
+
+        ``aruco_grid``: row-major from the top-left, as ``cv2.aruco.GridBoard``;
+        ``aprilgrid``: Kalibr's tag order, row by row from the bottom-left.
+        """
+        m = np.arange(self.squares_x * self.squares_y)
+        row, col = np.divmod(m, self.squares_x)
+        if self.type == "aprilgrid":
+            row = self.squares_y - 1 - row
+        return col, row
+
+    def marker_ids(self) -> np.ndarray:
+        """Dictionary id of marker ``m`` (marker boards; ChArUco: OpenCV's order), shape (M,)."""
+        n = (
+            self.squares_x * self.squares_y // 2
+            if self.type == "charuco"
+            else self.squares_x * self.squares_y
+        )
+        return self.first_marker_id + np.arange(n)
+
+    @property
+    def half_turn_symmetric(self) -> bool:
+        """The points map onto themselves under a half turn, so an image cannot fix the origin corner."""
+        return self.half_turn_permutation() is not None
+
+    def half_turn_permutation(self) -> np.ndarray | None:
+        """``p`` with ``object_points()[p[k]]`` the half turn of point ``k`` about the pattern centre.
+
+        A chessboard with both inner-corner counts odd or both even; None for
+        every other board (their colours, markers or layout tell the turn
+        apart; circle grids with an even row count are refused).
+        """
+        if self.type != "chessboard" or (self.squares_x - 1) % 2 != (self.squares_y - 1) % 2:
+            return None
+        xy = self.object_points()[:, :2]
+        centre = (xy.min(axis=0) + xy.max(axis=0)) / 2
+        turned = 2 * centre - xy
+        d = np.linalg.norm(turned[:, None, :] - xy[None, :, :], axis=-1)
+        perm = np.argmin(d, axis=1)
+        assert np.all(d[np.arange(len(xy)), perm] < 1e-9) and np.unique(perm).size == len(xy)
+        return perm
+
+    def half_turn_T(self) -> np.ndarray:
+        """``F``, the half turn about the pattern centre's normal, (4, 4): ``F @ p_k = p_{perm[k]}``."""
+        xy = self.object_points()[:, :2]
+        c = (xy.min(axis=0) + xy.max(axis=0)) / 2
+        F = np.diag([-1.0, -1.0, 1.0, 1.0])
+        F[:2, 3] = 2 * c
+        return F
 
     def _pattern_extent_m(self) -> tuple[float, float, float, float]:
         """Extent of the printed pattern without the margin, target frame, metres."""
@@ -242,6 +376,11 @@ class BoardSpec:
         if self.type == "circles_asymmetric":
             r = self.marker_mm / 2000.0
             return (-r, -r, (2 * self.squares_x - 1) * s + r, (self.squares_y - 1) * s + r)
+        if self.type in MARKER_BOARDS:
+            L = self.marker_mm / 1000.0
+            w, h = (self.squares_x - 1) * s + L, (self.squares_y - 1) * s + L
+            g = s - L if self.type == "aprilgrid" else 0.0  # Kalibr's corner squares lie outside
+            return (-g, -g, w + g, h + g)
         return (0.0, 0.0, self.squares_x * s, self.squares_y * s)
 
     def plate_extent_m(self) -> tuple[float, float, float, float]:
@@ -270,111 +409,64 @@ class BoardSpec:
         board.setLegacyPattern(self.legacy_pattern)
         return board
 
-    def render_texture(self, px_per_mm: float) -> tuple[np.ndarray, np.ndarray]:
-        """Rasterise the printed plate: white margin, black squares, ArUco markers or black circles.
-
-        The resolution is rounded so that a square is a whole number of
-        texture pixels and the target origin falls on a pixel boundary, which
-        puts every chessboard edge exactly between two texture pixels.
-
-        Parameters
-        ----------
-        px_per_mm : float
-            Requested texture resolution, texture pixels per mm.
-
-        Returns
-        -------
-        image : ndarray of uint8, shape (H, W)
-            The print: 255 white, 0 black; rows run along target y, columns
-            along target x. It covers at least ``plate_extent_m()``.
-        texture_T : ndarray, shape (3, 3)
-            Affine map from target-plane ``(x, y, 1)``, metres, to texture
-            pixel coordinates ``(col, row, 1)`` (pixel centres at integers, as
-            ``cv2.remap`` expects).
-
-        Raises
-        ------
-        InputError
-            If ``px_per_mm`` is not positive.
-        """
-        if not px_per_mm > 0:
-            raise InputError(f"board: texture resolution must be positive, got {px_per_mm} px/mm")
-        px_per_square = max(1, round(self.square_mm * px_per_mm))
-        px_per_m = px_per_square / self.square_m
-        xmin, ymin, xmax, ymax = self.plate_extent_m()
-        # Texture pixel columns of the plate edges, on the grid whose boundaries include x = 0.
-        c0, r0 = math.floor(xmin * px_per_m + 1e-9), math.floor(ymin * px_per_m + 1e-9)
-        c1, r1 = math.ceil(xmax * px_per_m - 1e-9), math.ceil(ymax * px_per_m - 1e-9)
-        texture_T = np.array([[px_per_m, 0.0, -c0 - 0.5], [0.0, px_per_m, -r0 - 0.5], [0.0, 0.0, 1.0]])
-        # Integer pixel index relative to the target origin (pixel k spans [k, k + 1) / px_per_m).
-        cols = np.arange(c0, c1)
-        rows = np.arange(r0, r1)
-        image = np.full((rows.size, cols.size), 255, dtype=np.uint8)
-        if self.type == "circles_asymmetric":
-            self._draw_circles(image, (cols + 0.5) / px_per_m, (rows + 0.5) / px_per_m, px_per_m)
-            return image, texture_T
-        i = cols // px_per_square
-        j = rows // px_per_square
-        black = self._black_squares()
-        in_grid = (j[:, None] >= 0) & (j[:, None] < self.squares_y) & (i >= 0) & (i < self.squares_x)
-        jj = np.clip(j, 0, self.squares_y - 1)[:, None]
-        ii = np.clip(i, 0, self.squares_x - 1)[None, :]
-        image[in_grid & black[jj, ii]] = 0
-        if self.type == "charuco":
-            self._draw_markers(image, (cols + 0.5) / px_per_m, (rows + 0.5) / px_per_m)
-        return image, texture_T
-
-    def _black_squares(self) -> np.ndarray:
-        """Which squares print black, shape (squares_y, squares_x) indexed [row, column]."""
-        if self.type == "chessboard":
-            j, i = np.indices((self.squares_y, self.squares_x))
-            return (i + j) % 2 == 0
-        # ChArUco: OpenCV's own layout, so that legacy and current patterns both match its detector.
-        black = np.ones((self.squares_y, self.squares_x), dtype=bool)
-        for i, j, _ in self._marker_squares():
-            black[j, i] = False
-        return black
-
-    def _marker_squares(self) -> list[tuple[int, int, int]]:
-        """``(column, row, marker id)`` of every ChArUco marker, from OpenCV's board layout."""
-        board = self.opencv_charuco_board()
-        inset = (self.square_mm - self.marker_mm) / 2000.0
-        out = []
-        for corners, marker_id in zip(board.getObjPoints(), board.getIds().ravel(), strict=True):
-            x0, y0 = corners[0][0], corners[0][1]
-            out.append(
-                (round((x0 - inset) / self.square_m), round((y0 - inset) / self.square_m), int(marker_id))
-            )
-        return out
-
-    def _draw_markers(self, image: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
-        """Paint the ArUco markers, sampling each marker's bit cells at the texture pixel centres.
-
-        ``x`` (W,) and ``y`` (H,) are the pixel-centre coordinates of the
-        texture's columns and rows in the target frame, metres.
-        """
+    def opencv_dictionary(self) -> Any:
+        """The ``cv2.aruco.Dictionary`` of the markers (ChArUco, marker boards)."""
         import cv2
 
-        dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.dictionary))
-        cells = dictionary.markerSize + 2  # data bits plus a one-cell black border
-        marker_m = self.marker_mm / 1000.0
-        inset = (self.square_m - marker_m) / 2
-        for i, j, marker_id in self._marker_squares():
-            # One pixel per bit cell, looked up below at each texture pixel's centre.
-            bits = cv2.aruco.generateImageMarker(dictionary, marker_id, cells, borderBits=1)
-            cx = np.floor((x - (i * self.square_m + inset)) / marker_m * cells).astype(int)
-            cy = np.floor((y - (j * self.square_m + inset)) / marker_m * cells).astype(int)
-            col = np.flatnonzero((cx >= 0) & (cx < cells))
-            row = np.flatnonzero((cy >= 0) & (cy < cells))
-            image[np.ix_(row, col)] = bits[np.ix_(cy[row], cx[col])]
+        return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.dictionary))
 
-    def _draw_circles(self, image: np.ndarray, x: np.ndarray, y: np.ndarray, px_per_m: float) -> None:
-        """Paint anti-aliased black circles (grey level from the signed edge distance, one pixel wide)."""
-        r = self.marker_mm / 2000.0
-        for cx, cy, _ in self.object_points():
-            col = np.flatnonzero(np.abs(x - cx) <= r + 1 / px_per_m)
-            row = np.flatnonzero(np.abs(y - cy) <= r + 1 / px_per_m)
-            d = np.hypot(x[col][None, :] - cx, y[row][:, None] - cy)
-            coverage = np.clip((r - d) * px_per_m + 0.5, 0.0, 1.0)
-            patch = image[np.ix_(row, col)]
-            image[np.ix_(row, col)] = np.minimum(patch, np.round(255 * (1 - coverage))).astype(np.uint8)
+    def opencv_board(self) -> Any:
+        """A ``cv2.aruco.Board`` of the markers in the target frame (marker boards; ChArUco's own)."""
+        import cv2
+
+        if self.type == "charuco":
+            return self.opencv_charuco_board()
+        if self.type not in MARKER_BOARDS:
+            raise InputError(f"board ({self.type}): not a marker board")
+        obj = self.object_points().reshape(-1, 4, 3).astype(np.float32)
+        ids = self.marker_ids().astype(np.int32)
+        return cv2.aruco.Board(list(obj), self.opencv_dictionary(), ids)
+
+    def render_texture(self, px_per_mm: float) -> tuple[np.ndarray, np.ndarray]:
+        """Rasterise the printed plate (``board_print.render_texture``): white margin, black ink.
+
+        Returns ``(image, texture_T)``: the uint8 print (rows along target y,
+        columns along target x, covering ``plate_extent_m()``) and the affine
+        map from target-plane ``(x, y, 1)``, metres, to texture pixels
+        ``(col, row, 1)``. Raises InputError if ``px_per_mm`` is not positive.
+        """
+        from handeye_cli.core.board_print import render_texture
+
+        return render_texture(self, px_per_mm)
+
+
+def aprilgrid_kalibr_T_target(board: BoardSpec) -> np.ndarray:
+    """Our target frame in Kalibr's AprilGrid frame (origin bottom-left of tag 0, y up, z out), (4, 4)."""
+    if board.type != "aprilgrid":
+        raise InputError(f"board ({board.type}): not an aprilgrid")
+    top = (board.squares_y - 1) * board.square_m + board.marker_mm / 1000.0
+    return np.array([[1.0, 0, 0, 0], [0, -1.0, 0, top], [0, 0, -1.0, 0], [0, 0, 0, 1.0]])
+
+
+def _from_kalibr(d: dict[str, Any]) -> dict[str, Any]:
+    """Our keys from Kalibr's AprilGrid target YAML (``target_type: aprilgrid``, metres, spacing ratio)."""
+    if d.get("target_type", "aprilgrid") != "aprilgrid":
+        raise InputError(
+            f"board: Kalibr target_type {d.get('target_type')!r} is not supported (aprilgrid is)"
+        )
+    missing = [k for k in ("tagRows", "tagCols", "tagSize", "tagSpacing") if d.get(k) is None]
+    if missing:
+        raise InputError(f"board: Kalibr aprilgrid is missing {missing[0]!r}")
+    try:
+        size_mm, ratio = float(d["tagSize"]) * 1000.0, float(d["tagSpacing"])
+    except (TypeError, ValueError) as err:
+        raise InputError("board: Kalibr tagSize and tagSpacing must be numbers") from err
+    out = {k: v for k, v in d.items() if k not in KALIBR_KEYS}
+    out.update(
+        type="aprilgrid",
+        squares_x=d["tagCols"],
+        squares_y=d["tagRows"],
+        marker_mm=size_mm,
+        square_mm=size_mm * (1.0 + ratio),
+    )
+    return out

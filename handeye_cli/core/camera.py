@@ -1,8 +1,8 @@
 """Intrinsic camera model: projection and back-projection with lens distortion.
 
 Pure numpy, so that the CLI imports it cheaply and the simulator does not
-depend on OpenCV for its geometry. The formulas are OpenCV's (recordings.md,
-"Cameras and stereo"), and the tests pin them to ``cv2.projectPoints`` and
+depend on OpenCV for its geometry. The formulas are OpenCV's
+(docs/recordings.md#camerainfo-and-intrinsics), and the tests pin them to ``cv2.projectPoints`` and
 ``cv2.fisheye.projectPoints``:
 
 * ``plumb_bob`` / ``rational_polynomial`` (pinhole), with ``x = X/Z``,

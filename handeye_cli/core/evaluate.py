@@ -1,4 +1,4 @@
-"""Accuracy measures of a calibration (handeye-math.md sections 7 and 8).
+"""Accuracy measures of a calibration (docs/errors.md).
 
 Pure numpy: the chain of a calibration pushed through each pose, the board
 corners reprojected through it, the repeat positioning error of one board
@@ -34,7 +34,7 @@ MIN_TRAIN_POSES = 3
 def chain_cam_T_target(
     X: np.ndarray, Y: np.ndarray, base_T_flange: np.ndarray, configuration: Configuration
 ) -> np.ndarray:
-    """Board pose in the reference camera predicted by the calibrated chain (handeye-math.md section 2).
+    """Board pose in the reference camera predicted by the calibrated chain (docs/frames.md).
 
     Eye-to-hand ``inv(X) P_i Y``; eye-in-hand ``inv(X) inv(P_i) Y``.
 
@@ -89,8 +89,64 @@ def reprojection_errors(
 
 
 @dataclass(frozen=True, eq=False)
+class CornerSet:
+    """Every corner one camera saw over the poses, flattened (for reprojection of all poses at once).
+
+    Attributes
+    ----------
+    camera : CameraModel
+    cam_T_cam0 : ndarray, shape (4, 4)
+        The reference camera in this one (the rig), metres.
+    pose : ndarray of int, shape (M,)
+        Position of each corner's pose in the pose arrays.
+    points_in_target : ndarray, shape (M, 3)
+        Board points, target frame, metres.
+    corners_px : ndarray, shape (M, 2)
+        Detected corners, px.
+    """
+
+    camera: CameraModel
+    cam_T_cam0: np.ndarray
+    pose: np.ndarray
+    points_in_target: np.ndarray
+    corners_px: np.ndarray
+
+
+def corner_sets(views: list[list[tuple]]) -> list[CornerSet]:
+    """Per camera (in order of first appearance), the corners of ``views``.
+
+    Parameters
+    ----------
+    views : list of list of tuple
+        Per pose: ``(camera, cam0_T_cam (4, 4), points_in_target (M, 3), corners_px (M, 2))``
+        of each camera that saw the board.
+    """
+    groups: dict[int, tuple[CameraModel, np.ndarray, list]] = {}
+    for i, row in enumerate(views):
+        for camera, cam0_T_cam, pts, uv in row:
+            entry = groups.setdefault(id(camera), (camera, se3.invert_T(cam0_T_cam), []))
+            entry[2].append((i, np.asarray(pts, dtype=float), np.asarray(uv, dtype=float)))
+    return [
+        CornerSet(
+            camera=camera,
+            cam_T_cam0=T,
+            pose=np.concatenate([np.full(len(uv), i) for i, _, uv in rows]),
+            points_in_target=np.concatenate([p for _, p, _ in rows]).reshape(-1, 3),
+            corners_px=np.concatenate([uv for _, _, uv in rows]).reshape(-1, 2),
+        )
+        for camera, T, rows in groups.values()
+    ]
+
+
+def corners_in_camera(corners: CornerSet, cam0_T_target: np.ndarray) -> np.ndarray:
+    """The board points of ``corners`` in their camera, (M, 3) metres, from each pose's ``cam0_T_target`` (N, 4, 4)."""
+    C = (corners.cam_T_cam0 @ np.asarray(cam0_T_target, dtype=float))[corners.pose]
+    return np.einsum("nij,nj->ni", C[:, :3, :3], corners.points_in_target) + C[:, :3, 3]
+
+
+@dataclass(frozen=True, eq=False)
 class RepeatPositioning:
-    """Spread of one physical board point predicted from each view (handeye-math.md section 7).
+    """Spread of one physical board point predicted from each view (docs/errors.md#repeat-positioning-error).
 
     Attributes
     ----------
@@ -121,7 +177,7 @@ def repeat_positioning(
     configuration: Configuration,
     point_in_target: np.ndarray,
 ) -> RepeatPositioning:
-    """Repeat positioning error of a board point ``p`` (handeye-math.md section 7).
+    """Repeat positioning error of a board point ``p`` (docs/errors.md#repeat-positioning-error).
 
     Eye-in-hand the board is fixed in the base, so each view predicts the
     same base-frame point ``P_i X C_i p``. Eye-to-hand the board rides on
@@ -165,7 +221,7 @@ def repeat_positioning(
 
 
 def transform_error(a_T_b: np.ndarray, a_T_b_true: np.ndarray, *, vertical_split: bool = False) -> dict:
-    """Rotation and translation error of a transform against the true one (handeye-math.md section 8).
+    """Rotation and translation error of a transform against the true one (docs/errors.md#translation-error).
 
     The rotation error is the angle of ``R^T R_true`` from its rotation
     vector; the translation error ``|t - t_true|``. With ``vertical_split``

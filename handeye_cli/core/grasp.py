@@ -1,6 +1,6 @@
 """Grasp poses in the robot base frame from objects seen by a calibrated camera (pure maths).
 
-Chain (handeye-math.md sections 1-2): a point seen by camera k is, in the base frame,
+Chain (docs/frames.md#rigs): a point seen by camera k is, in the base frame,
 ``p_in_base = base_T_cam0 @ cam0_T_camk @ p_in_camk`` with ``base_T_cam0 = X``
 (eye-to-hand, ``X = base_T_cam``) or ``base_T_flange @ X`` (eye-in-hand,
 ``X = flange_T_cam``, ``base_T_flange`` the robot pose when the object was seen).
@@ -99,7 +99,7 @@ def select_yaw(
 
 
 def grasp_pose_4dof(position_in_base: np.ndarray, yaw_rad: float, flange_z: str) -> np.ndarray:
-    """``base_T_grasp`` of a 4-DOF robot: ``Rz(yaw) R0`` at the object (handeye-math.md section 4).
+    """``base_T_grasp`` of a 4-DOF robot: ``Rz(yaw) R0`` at the object (docs/four-dof.md).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Relative motions, the robot-world form and motion checks (handeye-math.md sections 2, 4 and 5).
+"""Relative motions, the robot-world form and motion checks (docs/frames.md#the-two-configurations).
 
 Pure numpy. Poses come in as stacks ``base_T_flange`` (robot, ``(N, 4, 4)``)
 and ``cam_T_target`` (camera, ``(N, 4, 4)``), metres. The paper letters
@@ -67,9 +67,9 @@ def relative_motions(
     base_T_flange: np.ndarray,
     cam_T_target: np.ndarray,
     configuration: Configuration,
-    pairs: str = "all",
+    pairs: str | np.ndarray = "all",
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Relative motions ``A, B`` with ``A X = X B`` (handeye-math.md section 2).
+    """Relative motions ``A, B`` with ``A X = X B`` (docs/frames.md#the-two-configurations).
 
     Parameters
     ----------
@@ -79,8 +79,8 @@ def relative_motions(
         Target in camera per pose, metres.
     configuration : Configuration
         ``eye_in_hand`` or ``eye_to_hand``.
-    pairs : {"all", "consecutive", "star"}
-        Which pose pairs to difference (see :func:`pair_indices`).
+    pairs : {"all", "consecutive", "star"} or ndarray, shape (M, 2), int
+        Which pose pairs to difference (see :func:`pair_indices`), or the ``(i, j)`` rows themselves.
 
     Returns
     -------
@@ -95,7 +95,7 @@ def relative_motions(
     """
     P = np.asarray(base_T_flange, dtype=float)
     C = np.asarray(cam_T_target, dtype=float)
-    idx = pair_indices(P.shape[0], pairs)
+    idx = pair_indices(P.shape[0], pairs) if isinstance(pairs, str) else np.asarray(pairs, dtype=int)
     i, j = idx[:, 0], idx[:, 1]
     if Configuration(configuration) is Configuration.eye_in_hand:
         A = se3.invert_T(P[j]) @ P[i]
@@ -108,7 +108,7 @@ def relative_motions(
 def robot_world_form(
     base_T_flange: np.ndarray, cam_T_target: np.ndarray, configuration: Configuration
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Absolute-pose form ``A_i X = Y B_i`` (handeye-math.md section 2).
+    """Absolute-pose form ``A_i X = Y B_i`` (docs/frames.md#the-two-configurations).
 
     Parameters
     ----------
@@ -164,7 +164,7 @@ def y_from_x(
 
 @dataclass(frozen=True)
 class AxisSpread:
-    """How close the robot rotations come to sharing one axis (handeye-math.md section 4).
+    """How close the robot rotations come to sharing one axis (docs/four-dof.md#one-vertical-axis).
 
     Attributes
     ----------
@@ -196,7 +196,7 @@ class AxisSpread:
 
 
 def rotation_axis_spread(base_T_flange: np.ndarray) -> AxisSpread:
-    """Measure whether all robot rotations share one axis (handeye-math.md section 4).
+    """Measure whether all robot rotations share one axis (docs/four-dof.md#one-vertical-axis).
 
     Rotations sharing an axis ``a`` in base, ``R_P = Rot(a, phi) R0``, differ
     from their chordal mean by rotations about ``a`` alone; the principal
@@ -242,7 +242,7 @@ def rotation_axis_spread(base_T_flange: np.ndarray) -> AxisSpread:
 
 @dataclass(frozen=True)
 class ScrewInvariants:
-    """Per-motion screw invariants of ``A = X B X^-1`` (handeye-math.md section 5).
+    """Per-motion screw invariants of ``A = X B X^-1`` (docs/invariants-and-conventions.md).
 
     Attributes
     ----------
@@ -278,7 +278,7 @@ class ScrewInvariants:
 
 
 def screw_invariants(A: np.ndarray, B: np.ndarray) -> ScrewInvariants:
-    """Angle and pitch of each motion pair, without solving (handeye-math.md section 5).
+    """Angle and pitch of each motion pair, without solving (docs/invariants-and-conventions.md).
 
     Parameters
     ----------

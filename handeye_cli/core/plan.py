@@ -1,4 +1,4 @@
-"""Calibration poses to visit, chosen by the accuracy they predict (handeye-math.md sections 4, 6 and 9).
+"""Calibration poses to visit, chosen by the accuracy they predict (docs/solvers.md#planning).
 
 The planning of the first paper: ideal poses spread over the workspace, a
 small random rotation and a larger translation near each, only poses that
@@ -30,7 +30,7 @@ smallest error:
    so any first k poses of the plan are themselves a good plan;
 5. :func:`handeye_cli.core.filter.nontrivial_check` on the chosen poses.
 
-Transforms follow handeye-math.md section 2: eye-to-hand ``X = base_T_cam``,
+Transforms follow docs/frames.md#the-two-configurations: eye-to-hand ``X = base_T_cam``,
 ``Y = flange_T_target``; eye-in-hand ``X = flange_T_cam``,
 ``Y = base_T_target``; ``P = base_T_flange``, ``C = cam0_T_target``.
 """
@@ -122,7 +122,7 @@ class Plan:
         Predicted ``sqrt(trace)`` of X's translation covariance after the first k + 1 poses, mm; NaN
         while the poses so far do not determine X.
     check : NontrivialCheck
-        The nontrivial-solution test of the planned poses (handeye-math.md section 6).
+        The nontrivial-solution test of the planned poses (docs/invariants-and-conventions.md#solvability).
     n_drawn : int
         Candidates drawn (ideal poses included).
     n_not_in_view : int
@@ -399,7 +399,7 @@ def pose_information(sc: sim.Scenario, base_T_flange: np.ndarray, noise: PlanNoi
     respect to ``p = [dr_X, dt_X, dr_Y, dt_Y]`` and its robot correction
     ``xi`` (central differences at the rough X and Y), split ``J = [J_p, J_xi]``;
     with the robot prior ``Sigma_xi^-1``: ``I = J_p^T J_p - J_p^T J_xi
-    (J_xi^T J_xi + Sigma_xi^-1)^-1 J_xi^T J_p`` (handeye-math.md section 9).
+    (J_xi^T J_xi + Sigma_xi^-1)^-1 J_xi^T J_p`` (docs/solvers.md#planning).
 
     Parameters
     ----------
@@ -450,7 +450,7 @@ def pose_information(sc: sim.Scenario, base_T_flange: np.ndarray, noise: PlanNoi
 def height_information(
     sc: sim.Scenario, base_T_flange: np.ndarray, constraint: VerticalConstraint | None, dof: int
 ) -> np.ndarray:
-    """Information of the known height on a 4-DOF robot (handeye-math.md section 4), (12, 12).
+    """Information of the known height on a 4-DOF robot (docs/four-dof.md#in-the-refinement), (12, 12).
 
     Its row is the gradient of the height the refinement compares with the
     given one, over its sigma: eye-to-hand ``(R_P Y.t)_z``, eye-in-hand
@@ -473,7 +473,7 @@ def height_information(
     if not given or given[0] not in keys or not constraint.sigma_m:
         raise InputError(
             f"a 4-DOF robot ({sc.configuration.value}) cannot see the camera height: the plan needs "
-            f"constraints.{' or constraints.'.join(keys)} with its sigma_m (handeye-math.md section 4)"
+            f"constraints.{' or constraints.'.join(keys)} with its sigma_m (docs/four-dof.md#what-the-user-gives)"
         )
     g = np.zeros(12)
     if given[0] == "target_height_m":

@@ -1,4 +1,4 @@
-"""SE(3) and SO(3) helpers (handeye-math.md section 1).
+"""SE(3) and SO(3) helpers (docs/frames.md).
 
 `a_T_b` maps a point in frame b into frame a: ``p_in_a = a_T_b @ p_in_b``.
 Every function accepts a single transform or a stack (shape ``(..., 4, 4)``
@@ -58,7 +58,7 @@ def apply_T(a_T_b: np.ndarray, points_in_b: np.ndarray) -> np.ndarray:
 
 
 def orthonormality_error(R: np.ndarray) -> np.ndarray:
-    """``|R^T R - I|_F`` per rotation (handeye-math.md section 8)."""
+    """``|R^T R - I|_F`` per rotation (docs/errors.md#orthogonality-of-a-raw-rotation)."""
     R = np.asarray(R, dtype=float)
     eye = np.eye(3)
     return np.linalg.norm(np.swapaxes(R, -1, -2) @ R - eye, axis=(-2, -1))
@@ -89,17 +89,21 @@ def check_rotation(R: np.ndarray, name: str = "R") -> np.ndarray:
     if R.shape[-2:] != (3, 3):
         raise InputError(f"{name}: expected shape (3, 3), got {R.shape[-2:]}")
     flat = R.reshape(-1, 3, 3)
-    for i, Ri in enumerate(flat):
+    # vectorised checks (100,000 poses in milliseconds); the first offender is named
+    finite = np.all(np.isfinite(flat), axis=(-2, -1))
+    err_flat = np.where(finite, orthonormality_error(np.where(finite[:, None, None], flat, 0.0)), np.inf)
+    det = np.linalg.det(np.where(finite[:, None, None], flat, np.eye(3)))
+    bad = ~finite | (err_flat > ORTHO_REFUSE_TOL) | (det < 0)
+    if np.any(bad):
+        i = int(np.argmax(bad))
         where = f"{name}[{i}]" if R.ndim > 2 else name
-        if not np.all(np.isfinite(Ri)):
+        if not finite[i]:
             raise InputError(f"{where}: rotation has non-finite values")
-        err = float(orthonormality_error(Ri))
-        if err > ORTHO_REFUSE_TOL:
+        if err_flat[i] > ORTHO_REFUSE_TOL:
             raise InputError(
-                f"{where}: rotation not orthonormal (|R^T R - I| = {err:.1e}); angles in degrees?"
+                f"{where}: rotation not orthonormal (|R^T R - I| = {err_flat[i]:.1e}); angles in degrees?"
             )
-        if np.linalg.det(Ri) < 0:
-            raise InputError(f"{where}: rotation is a reflection (det < 0)")
+        raise InputError(f"{where}: rotation is a reflection (det < 0)")
     err_all = orthonormality_error(R)
     if np.all(err_all <= 1e-12):
         return R.copy()
@@ -119,12 +123,14 @@ def check_se3(T: np.ndarray, name: str = "T") -> np.ndarray:
     if T.shape[-2:] != (4, 4):
         raise InputError(f"{name}: expected shape (4, 4), got {T.shape[-2:]}")
     flat = T.reshape(-1, 4, 4)
-    for i, Ti in enumerate(flat):
+    finite = np.all(np.isfinite(flat), axis=(-2, -1))
+    last_row_ok = np.all(np.isclose(flat[:, 3], [0.0, 0.0, 0.0, 1.0], atol=1e-9), axis=-1)
+    if not np.all(finite & last_row_ok):
+        i = int(np.argmax(~(finite & last_row_ok)))
         where = f"{name}[{i}]" if T.ndim > 2 else name
-        if not np.all(np.isfinite(Ti)):
+        if not finite[i]:
             raise InputError(f"{where}: transform has non-finite values (NaN or inf)")
-        if not np.allclose(Ti[3], [0, 0, 0, 1], atol=1e-9):
-            raise InputError(f"{where}: last row must be [0, 0, 0, 1], got {Ti[3].tolist()}")
+        raise InputError(f"{where}: last row must be [0, 0, 0, 1], got {flat[i, 3].tolist()}")
     return make_T(check_rotation(T[..., :3, :3], name), T[..., :3, 3])
 
 
@@ -209,7 +215,7 @@ def rotvec_from_matrix(R: np.ndarray) -> np.ndarray:
     """Rotation vector (axis * angle, angle in [0, pi]) of rotations ``(..., 3, 3)``.
 
     Goes through the quaternion, so it stays accurate near 0 and near a half
-    turn (an arccos of the trace floors near 4e-8 rad; handeye-math.md section 8).
+    turn (an arccos of the trace floors near 4e-8 rad; docs/errors.md#rotation-error).
     """
     q = quat_xyzw_from_matrix(R)
     return rotvec_from_quat_xyzw(q)
@@ -234,7 +240,7 @@ def rotation_angle(R: np.ndarray) -> np.ndarray:
 
 
 def rotation_distance(R1: np.ndarray, R2: np.ndarray) -> np.ndarray:
-    """Angle of ``R1^T R2``, radians (handeye-math.md section 8)."""
+    """Angle of ``R1^T R2``, radians (docs/errors.md#rotation-error)."""
     R1 = np.asarray(R1, dtype=float)
     R2 = np.asarray(R2, dtype=float)
     return rotation_angle(np.swapaxes(R1, -1, -2) @ R2)

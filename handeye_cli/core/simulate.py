@@ -3,7 +3,7 @@
 A session is a robot that stops at ``n_poses`` calibration poses, dwells,
 and moves on; a camera (or a rig) takes one image per stop; the controller
 streams its (noisy, possibly biased) flange pose at ``pose_rate_hz``.
-Frames (handeye-math.md section 2):
+Frames (docs/frames.md#the-two-configurations):
 
 * eye-to-hand: ``X = base_T_cam``, ``Y = flange_T_target``, ``P Y = X C``;
 * eye-in-hand: ``X = flange_T_cam``, ``Y = base_T_target``, ``P X C = Y``;
@@ -110,7 +110,7 @@ class Session:
 
 
 def _parallel4_rotation(yaw: np.ndarray, flange_z: str) -> np.ndarray:
-    # handeye-math.md section 4: R_P = Rz(phi) (flange z up) or Rz(phi) Rx(pi) (down)
+    # docs/four-dof.md: R_P = Rz(phi) (flange z up) or Rz(phi) Rx(pi) (down)
     R = se3.Rz(yaw)
     return R if flange_z == "up" else R @ se3.Rx(np.pi)
 

@@ -108,7 +108,7 @@ def estimate_time_offset(
     """Constant camera-minus-robot clock offset, from the screw invariant of rotation angles.
 
     For every pair of consecutive images, the robot's relative rotation angle
-    must equal the camera's (handeye-math.md section 5), whatever X is. The
+    must equal the camera's (docs/invariants-and-conventions.md#screw-invariants), whatever X is. The
     offset that minimises the summed squared angle difference, on a grid of
     ``step_ns`` over ``[-search_ns, search_ns]`` refined by a parabola
     through the best three, is returned with the grid and its cost.

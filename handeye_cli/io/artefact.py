@@ -1,4 +1,4 @@
-"""Read and write artefacts by file suffix, atomically, with provenance (pipeline.md).
+"""Read and write artefacts by file suffix, atomically, with provenance (docs/pipeline.md).
 
 * ``.yaml`` / ``.yml`` go through :mod:`~handeye_cli.io.yaml_codec`, ``.mcap``
   through :mod:`~handeye_cli.io.mcap_codec`; both hold the same dict.
@@ -20,7 +20,7 @@ import os
 import secrets
 import shlex
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 from handeye_cli import __version__
@@ -266,6 +266,85 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     fsync_directory(directory)
 
 
+class Batch:
+    """Several outputs of one command, landing all or none (see :func:`all_or_nothing`)."""
+
+    def __init__(self) -> None:
+        self._staged: list[tuple[Path, Path]] = []  # (temp file, target)
+        self._stdout: list[bytes] = []
+
+    def write_bytes(self, path: str | os.PathLike[str], data: bytes) -> None:
+        """Stage ``data`` for ``path`` (``-``: stdout) in a temp file beside it; nothing lands yet."""
+        if _is_stdio(path):
+            self._stdout.append(data)
+            return
+        target, name = Path(path), os.fspath(path)
+        if target.is_dir():
+            raise InputError(f"{name}: is a directory; give a file name")
+        if not target.parent.is_dir():
+            raise InputError(f"{name}: cannot write, directory '{target.parent}' does not exist")
+        try:
+            fd, temp = _open_unique(target.parent, target.name)
+        except OSError as err:
+            raise InputError(f"{name}: cannot write ({err.strerror or err})") from err
+        self._staged.append((temp, target))
+        try:
+            with os.fdopen(fd, "wb") as handle:
+                handle.write(data)
+                handle.flush()
+                os.fsync(handle.fileno())
+        except OSError as err:
+            raise InputError(f"{name}: cannot write ({err.strerror or err})") from err
+
+    def write_artefact(
+        self, path: str | os.PathLike[str], doc: dict, *, schema_dir: str | Path | None = None
+    ) -> None:
+        """Validate and encode ``doc`` as :func:`write_artefact` does, and stage it."""
+        fmt = "yaml" if _is_stdio(path) else _format_of(path)
+        schema_mod.validate(doc, source=os.fspath(path), schema_dir=schema_dir)
+        self.write_bytes(path, encode_artefact(doc, fmt, schema_dir=schema_dir))
+
+    def _discard(self) -> None:
+        for temp, _ in self._staged:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(temp)
+        self._staged.clear()
+
+    def _commit(self) -> None:
+        staged = list(self._staged)
+        try:
+            for temp, target in staged:
+                os.replace(temp, target)
+        except OSError as err:
+            raise InputError(f"{target}: cannot write ({err.strerror or err})") from err
+        finally:
+            self._discard()
+        for directory in {target.parent for _, target in staged}:
+            fsync_directory(directory)
+        for data in self._stdout:
+            sys.stdout.buffer.write(data)
+        if self._stdout:
+            sys.stdout.buffer.flush()
+
+
+@contextlib.contextmanager
+def all_or_nothing() -> Iterator[Batch]:
+    """Stage a command's outputs, then land them together when the block ends without error.
+
+    Every output is written in full to a temp file beside its target first; if
+    anything in the block raises, every temp file is removed and no target (nor
+    stdout) was touched. Writes done directly in the block (a recording) should
+    come last in it, after everything else is staged.
+    """
+    batch = Batch()
+    try:
+        yield batch
+    except BaseException:
+        batch._discard()
+        raise
+    batch._commit()
+
+
 def _sha256_file(path: Path) -> str:
     digest = hashlib.sha256()
     with path.open("rb") as handle:
@@ -303,7 +382,7 @@ def sha256_of(path_or_bytes: bytes | str | os.PathLike[str]) -> str:
 
 
 def _display_names(paths: list[str]) -> dict[str, str]:
-    # Basenames, as pipeline.md asks (no machine paths in artefacts); where two inputs share a
+    # Basenames, as docs/pipeline.md#provenance asks (no machine paths in artefacts); where two inputs share a
     # basename (run1/calib.yaml, run2/calib.yaml) keep as many parent parts as tell them apart.
     parts = {p: ("stdin",) if p == STDIO else Path(p).parts or (p,) for p in paths}
     depth = dict.fromkeys(paths, 1)

@@ -11,13 +11,13 @@ Layout of a file written by :func:`dump`:
   so a calibration or a pose set can be looked at in Foxglove's 3D panel.
 
 Byte identity of re-runs: the library string is ``handeye`` without a version
-(style.md section 8), chunk size and compression are fixed below, messages go
+(docs/pipeline.md#byte-identity), chunk size and compression are fixed below, messages go
 out sorted by log time with ties in document order, and JSON is written with
 fixed separators in dict order.
 
 Compression is off for artefacts: they are kilobytes of JSON, so zstd would
 save little, while uncompressed chunks keep the bytes independent of the
-zstd build (pipeline.md promises byte identity only within one pinned
+zstd build (docs/pipeline.md promises byte identity only within one pinned
 environment, and this keeps artefacts out of that caveat) and readable by
 MCAP readers without a zstd decoder. CRCs are on, for chunks and for the
 data section, so a damaged file is reported instead of read wrongly.

@@ -107,33 +107,53 @@ def convergence_png(report: dict) -> bytes:
     conv = report["convergence"]
     rows = [r for r in conv["rows"] if "refused" not in r]
     x_key = next(iter(k for r in rows for k in r.get("error_vs_truth", {})), None)
+    n = [r["n_poses"] for r in rows]
+    curves = {"rot": [("o-", "loop residual RMS, all poses", [r["loop_rot_rms_deg"] for r in rows])]}
+    curves["trans"] = [("o-", "loop residual RMS, all poses", [r["loop_trans_rms_mm"] for r in rows])]
+    if x_key is not None:
+        truth = [r["error_vs_truth"].get(x_key) for r in rows]
+        curves["rot"].append(("s-", f"{x_key} error vs truth", [t["rot_deg"] for t in truth]))
+        curves["trans"].append(("s-", f"{x_key} error vs truth", [t["trans_mm"] for t in truth]))
+    refused = [r for r in conv["rows"] if "refused" in r]
 
     def draw():
         fig = _new_figure()
         ax_rot, ax_trans = fig.subplots(2, 1, sharex=True)
-        n = [r["n_poses"] for r in rows]
-        ax_rot.plot(n, [r["loop_rot_rms_deg"] for r in rows], "o-", label="loop residual RMS, all poses")
-        ax_trans.plot(n, [r["loop_trans_rms_mm"] for r in rows], "o-", label="loop residual RMS, all poses")
-        if x_key is not None:
-            truth = [r["error_vs_truth"].get(x_key) for r in rows]
-            ax_rot.plot(n, [t["rot_deg"] for t in truth], "s-", label=f"{x_key} error vs truth")
-            ax_trans.plot(n, [t["trans_mm"] for t in truth], "s-", label=f"{x_key} error vs truth")
         plain = FuncFormatter(lambda v, _: f"{v:g}")  # 0.3, not 3 x 10^-1
-        for ax, label in ((ax_rot, "rotation (deg)"), (ax_trans, "translation (mm)")):
+        for ax, key, label in ((ax_rot, "rot", "rotation (deg)"), (ax_trans, "trans", "translation (mm)")):
+            values = [v for _, _, ys in curves[key] for v in ys]
+            for style, name, ys in curves[key]:
+                ax.plot(n, ys, style, label=name)
             ax.set_ylabel(label)
-            ax.set_yscale("log")
+            # log scale only for positive values: noise-free data give zeros, and a degenerate set nothing
+            if values and min(values) > 0:
+                ax.set_yscale("log")
+                ax.yaxis.set_minor_formatter(plain)
             ax.yaxis.set_major_formatter(plain)
-            ax.yaxis.set_minor_formatter(plain)
             ax.grid(alpha=0.3, which="both")
-            ax.legend(loc="upper right", fontsize="small")
-        refused = [r["n_poses"] for r in conv["rows"] if "refused" in r]
-        note = f"  (refused at n = {', '.join(map(str, refused))})" if refused else ""
+            if values:
+                ax.legend(loc="upper right", fontsize="small")
+        if not rows:
+            reason = refused[0]["refused"] if refused else "no subset of at least 3 poses"
+            message = "no subset of the poses could be solved:\n" + _wrap(reason)
+            ax_rot.text(
+                0.5, 0.5, message, ha="center", va="center", transform=ax_rot.transAxes, fontsize="small"
+            )
+            sizes = [r["n_poses"] for r in refused] or [0]
+            ax_trans.set_xlim(min(sizes) - 1, max(sizes) + 1)
+        note = f"  (refused at n = {', '.join(str(r['n_poses']) for r in refused)})" if refused else ""
         ax_trans.set_xlabel("number of poses solved on" + note)
         fig.suptitle(f"Error against number of poses ({conv['resolved_with']['solver']})")
         fig.tight_layout()
         return fig
 
     return _styled(draw)
+
+
+def _wrap(text: str, width: int = 90) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(text, width))
 
 
 def _frame_axes(ax, T: np.ndarray, length: float, width: float = 1.0) -> None:

@@ -1,20 +1,27 @@
-"""The plain pose-pair table (YAML or CSV) of pose-pairs.md, read into a pose set.
+"""Pose pairs from other tools (our YAML/CSV table, camodocal, MoveIt, two pose streams) as a pose set.
 
-Data from other tools arrives as a table of ``base_T_flange`` and
-``cam_T_target`` per pair. Reading it gives the same ``poseset`` document
-that `filter` and `simulate --emit poseset` write, so `solve` sees one
-format.
+Data from other tools arrives as ``base_T_flange`` and ``cam_T_target`` per
+pair, in the layout of the tool that wrote it (docs/pose-pairs.md). The
+format is found from the content (:mod:`handeye_cli.io.pairs_formats`), the
+units and directions from the flags or the data
+(:mod:`handeye_cli.io.pairs_conventions`), and reading gives the same
+``poseset`` document that `filter` and `simulate --emit poseset` write, so
+`solve` sees one format.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Callable
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
 from handeye_cli.errors import InputError
+from handeye_cli.io import pairs_formats as fmt
+from handeye_cli.io.pairs_conventions import check_cov, convert, find_configuration, length_scale
 from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict, schema_id
 
 CSV_QUAT_COLUMNS = [
@@ -28,74 +35,187 @@ CSV_MATRIX_COLUMNS = [
     *(f"target_m{r}{c}" for r in range(3) for c in range(4)),
 ]
 _REFERENCE_KEYS = ("base_T_cam", "flange_T_target", "flange_T_cam", "base_T_target")
+_CONSTRAINT_KEYS = {"target_height_m", "target_z_in_base_m", "camera_z_on_flange_m", "sigma_m", "target_flat"}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PairOptions:
+    """The command line's reading of pose-pair inputs (None: the format's own, or found from the data).
+
+    Attributes
+    ----------
+    length_unit : {"m", "mm"} or None
+        Unit of the translations, robot and camera (``--length-unit``).
+    camera_length_unit : {"m", "mm"} or None
+        Unit of the camera translations when it differs (``--camera-length-unit``).
+    robot_poses : {"base_T_flange", "flange_T_base"} or None
+        What the file's robot poses are (``--robot-poses``); base_T_flange when None.
+    camera_poses_are : {"cam_T_target", "target_T_cam"} or None
+        What the file's camera poses are (``--camera-poses-are``).
+    camera_poses : Path or None
+        The camera pose stream, when the input is the robot's stream (``--camera-poses``).
+    every, min_motion_deg, min_motion_mm, max_dt_ms, time_offset_ms
+        Pairing of two streams (:class:`handeye_cli.io.pose_streams.StreamOptions`).
+    """
+
+    length_unit: str | None = None
+    camera_length_unit: str | None = None
+    robot_poses: str | None = None
+    camera_poses_are: str | None = None
+    camera_poses: Path | None = None
+    every: int | None = None
+    min_motion_deg: float | None = None
+    min_motion_mm: float | None = None
+    max_dt_ms: float | None = None
+    time_offset_ms: float | None = None
+
+    @classmethod
+    def from_params(cls, params: dict) -> PairOptions:
+        """The options among a command's parameters (typer's ``ctx.params``), by name."""
+        return cls(**{f.name: params.get(f.name) for f in fields(cls)})
+
+    def given(self) -> list[str]:
+        """The options set, as flags."""
+        return ["--" + f.name.replace("_", "-") for f in fields(self) if getattr(self, f.name) is not None]
 
 
 def is_pose_pair_table(doc: object) -> bool:
-    """A YAML mapping with ``pairs:`` and no ``schema:`` key (pose-pairs.md)."""
+    """A YAML mapping with ``pairs:`` and no ``schema:`` key (docs/pose-pairs.md)."""
     return isinstance(doc, dict) and "pairs" in doc and "schema" not in doc
 
 
-def _frames(base_T_flange: list[np.ndarray], cam_T_target: list[np.ndarray], stamps: list) -> list[dict]:
-    frames = []
-    for i, (P, C, stamp) in enumerate(zip(base_T_flange, cam_T_target, stamps, strict=True)):
-        frame: dict = {"index": i}
-        if stamp is not None:
-            frame["stamp_ns"] = int(round(float(stamp) * 1e9))
-        frame["base_T_flange"] = pose_to_dict(P)
-        frame["observations"] = [{"camera_id": "cam0", "cam_T_target": pose_to_dict(C)}]
-        frames.append(frame)
-    return frames
+def _value(option: object) -> str | None:
+    return None if option is None else str(getattr(option, "value", option))
 
 
-def _configuration(value: object, override: Configuration | None, source: str) -> Configuration:
-    if override is not None:
-        return override
-    if value is None:
+def convert_sides(
+    raw: fmt.RawPairs, options: PairOptions, source: str
+) -> tuple[np.ndarray, list, np.ndarray, list, list]:
+    """Robot and camera poses in metres as base_T_flange and cam_T_target, covariances carried."""
+    notes = []
+    robot_is = _value(options.robot_poses) or "base_T_flange"
+    if robot_is not in ("base_T_flange", "flange_T_base"):
+        raise InputError(f"{source}: --robot-poses {robot_is!r}: expected base_T_flange or flange_T_base")
+    camera_is = _value(options.camera_poses_are) or raw.camera_is
+    if camera_is is None:
         raise InputError(
-            f"{source}: no configuration; add 'configuration: eye_in_hand' or pass --configuration"
+            f"{source}: the file does not say which way its camera poses go; "
+            "pass --camera-poses-are cam_T_target or --camera-poses-are target_T_cam"
         )
-    try:
-        return Configuration(value)
-    except ValueError:
-        raise InputError(f"{source}: configuration {value!r}: expected eye_in_hand or eye_to_hand") from None
+    if camera_is not in ("cam_T_target", "target_T_cam"):
+        raise InputError(f"{source}: --camera-poses-are {camera_is!r}: expected cam_T_target or target_T_cam")
+    unit = _value(options.length_unit)
+    s_rob, n_rob = length_scale(raw.robot, unit, "robot", source, "--length-unit")
+    cam_unit, cam_flag = (
+        (_value(options.camera_length_unit), "--camera-length-unit")
+        if options.camera_length_unit is not None
+        else (unit, "--length-unit")
+    )
+    s_cam, n_cam = length_scale(raw.camera, cam_unit, "camera", source, cam_flag)
+    P, cov_P = convert(raw.robot, raw.cov_robot, s_rob, robot_is == "flange_T_base")
+    C, cov_C = convert(raw.camera, raw.cov_camera, s_cam, camera_is == "target_T_cam")
+    notes.append(
+        f"robot poses read as {robot_is}{' (inverted)' if robot_is != 'base_T_flange' else ''}, "
+        f"camera poses as {camera_is}{' (inverted)' if camera_is != 'cam_T_target' else ''}; {n_rob}; {n_cam}"
+    )
+    return P, cov_P, C, cov_C, notes
 
 
-def poseset_from_table(
-    doc: dict, *, source: str, provenance: dict, configuration: Configuration | None = None
+def poseset_from_raw(
+    raw: fmt.RawPairs,
+    *,
+    source: str,
+    provenance: dict,
+    configuration: Configuration | None = None,
+    options: PairOptions | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> dict:
-    """Pose set from a YAML pose-pair table (already parsed).
+    """The pose set of pose pairs as a file holds them, with the options' units and directions applied."""
+    options = options or PairOptions()
+    P, cov_P, C, cov_C, notes = convert_sides(raw, options, source)
+    return build_poseset(raw, P, cov_P, C, cov_C, notes, source, provenance, configuration, log)
 
-    Raises
-    ------
-    InputError
-        Naming the pair, e.g. ``poses.yaml: pairs[3].cam_T_target: rotation not orthonormal``.
-    """
+
+def build_poseset(raw, P, cov_P, C, cov_C, notes, source, provenance, configuration, log) -> dict:
+    """The pose set of converted poses (metres, base_T_flange, cam_T_target) and what the reader said."""
+    notes = [f"{source}: {raw.kind}, {len(P)} pairs", *raw.notes, *notes]
+    if configuration is not None:
+        cfg = Configuration(configuration)
+    elif raw.configuration is not None:
+        try:
+            cfg = Configuration(raw.configuration)
+        except ValueError:
+            raise InputError(
+                f"{source}: configuration {raw.configuration!r}: expected eye_in_hand or eye_to_hand"
+            ) from None
+    elif raw.configuration_hint is not None:
+        raise InputError(f"{source}: {raw.configuration_hint}")
+    else:
+        cfg, note = find_configuration(P, C, source)
+        notes.append(note)
+    out: dict = {"schema": schema_id("poseset"), "configuration": cfg.value}
+    for key in ("dof", "constraints"):
+        if raw.extra.get(key) is not None:
+            out[key] = raw.extra[key]
+    indices = raw.indices if raw.indices is not None else list(range(len(P)))
+    frames = []
+    for k in range(len(P)):
+        frame: dict = {"index": int(indices[k])}
+        stamp = raw.stamps_s[k] if k < len(raw.stamps_s) else None
+        if raw.stamps_ns is not None:
+            frame["stamp_ns"] = int(raw.stamps_ns[k])
+        elif stamp is not None:
+            frame["stamp_ns"] = int(round(float(stamp) * 1e9))
+        frame["base_T_flange"] = pose_to_dict(P[k])
+        if cov_P is not None and cov_P[k] is not None:
+            frame["cov_base_T_flange"] = cov_P[k].tolist()
+        obs: dict = {"camera_id": "cam0", "cam_T_target": pose_to_dict(C[k])}
+        if cov_C is not None and cov_C[k] is not None:
+            obs["cov_cam_T_target"] = cov_C[k].tolist()
+        frame["observations"] = [obs]
+        frames.append(frame)
+    out["frames"] = frames
+    if raw.extra.get("dropped"):
+        out["dropped"] = raw.extra["dropped"]
+    if raw.extra.get("reference"):
+        out["reference"] = raw.extra["reference"]
+    out["provenance"] = provenance
+    if log is not None:
+        log(notes[0])
+        for note in notes[1:]:
+            log(f"  {note}")
+    return out
+
+
+def raw_from_table(doc: dict, source: str) -> fmt.RawPairs:
+    """The YAML pose-pair table of docs/pose-pairs.md, poses as written (covariances optional)."""
     pairs = doc.get("pairs")
     if not isinstance(pairs, list) or not pairs:
         raise InputError(f"{source}: pairs: expected a non-empty list of pose pairs")
-    cfg = _configuration(doc.get("configuration"), configuration, source)
-    P, C, stamps = [], [], []
+    P, C, stamps, cov_P, cov_C = [], [], [], [], []
     for i, pair in enumerate(pairs):
         if not isinstance(pair, dict) or "base_T_flange" not in pair or "cam_T_target" not in pair:
             raise InputError(f"{source}: pairs[{i}]: expected base_T_flange and cam_T_target")
         P.append(pose_from_dict(pair["base_T_flange"], f"{source}: pairs[{i}].base_T_flange"))
         C.append(pose_from_dict(pair["cam_T_target"], f"{source}: pairs[{i}].cam_T_target"))
         stamps.append(pair.get("stamp"))
-    out: dict = {"schema": schema_id("poseset"), "configuration": cfg.value}
+        for key, out in (("cov_base_T_flange", cov_P), ("cov_cam_T_target", cov_C)):
+            value = pair.get(key)
+            out.append(None if value is None else check_cov(value, f"{source}: pairs[{i}].{key}"))
+    extra: dict = {}
     if doc.get("dof") is not None:
         if doc["dof"] not in (4, 6):
             raise InputError(f"{source}: dof: expected 4 or 6, got {doc['dof']!r}")
-        out["dof"] = int(doc["dof"])
+        extra["dof"] = int(doc["dof"])
     constraints = doc.get("constraints")
     if constraints:
-        known = {"target_height_m", "target_z_in_base_m", "camera_z_on_flange_m", "sigma_m", "target_flat"}
-        unknown = sorted(set(constraints) - known)
+        unknown = sorted(set(constraints) - _CONSTRAINT_KEYS)
         if unknown:
             raise InputError(
-                f"{source}: constraints: unknown key {unknown[0]!r} (known: {', '.join(sorted(known))})"
+                f"{source}: constraints: unknown key {unknown[0]!r} "
+                f"(known: {', '.join(sorted(_CONSTRAINT_KEYS))})"
             )
-        out["constraints"] = {k: v for k, v in constraints.items() if v is not None}
-    out["frames"] = _frames(P, C, stamps)
+        extra["constraints"] = {k: v for k, v in constraints.items() if v is not None}
     reference = doc.get("reference")
     if reference:
         ref: dict = {}
@@ -104,21 +224,54 @@ def poseset_from_table(
                 ref[key] = pose_to_dict(pose_from_dict(reference[key], f"{source}: reference.{key}"))
         if "source" in reference:
             ref["source"] = str(reference["source"])
-        out["reference"] = ref
-    out["provenance"] = provenance
-    return out
+        extra["reference"] = ref
+    return fmt.RawPairs(
+        kind=fmt.TABLE_YAML,
+        robot=np.stack(P),
+        camera=np.stack(C),
+        stamps_s=stamps,
+        configuration=doc.get("configuration"),
+        configuration_hint="no configuration; add 'configuration: eye_in_hand' or pass --configuration",
+        cov_robot=cov_P if any(c is not None for c in cov_P) else None,
+        cov_camera=cov_C if any(c is not None for c in cov_C) else None,
+        extra=extra,
+    )
 
 
-def poseset_from_csv(
-    data: bytes, *, source: str, provenance: dict, configuration: Configuration | None
+def poseset_from_table(
+    doc: dict,
+    *,
+    source: str,
+    provenance: dict,
+    configuration: Configuration | None = None,
+    options: PairOptions | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> dict:
-    """Pose set from the CSV form (quaternion or 4x4 columns; metres, seconds)."""
-    if configuration is None:
-        raise InputError(f"{source}: a CSV pose-pair table has no configuration; pass --configuration")
+    """Pose set from a YAML pose-pair table (already parsed).
+
+    Raises
+    ------
+    InputError
+        Naming the pair, e.g. ``poses.yaml: pairs[3].cam_T_target: rotation not orthonormal``.
+    """
+    return poseset_from_raw(
+        raw_from_table(doc, source),
+        source=source,
+        provenance=provenance,
+        configuration=configuration,
+        options=options,
+        log=log,
+    )
+
+
+def raw_from_csv(data: bytes, source: str) -> fmt.RawPairs:
+    """The CSV form of the table (quaternion or 4x4 columns; seconds), poses as written."""
     try:
         rows = list(csv.reader(io.StringIO(data.decode("utf-8-sig"))))
     except UnicodeDecodeError as err:
         raise InputError(f"{source}: not a UTF-8 text file ({err})") from err
+    except csv.Error as err:
+        raise InputError(f"{source}: not readable as CSV ({err})") from err
     rows = [r for r in rows if r and any(c.strip() for c in r)]
     if not rows:
         raise InputError(f"{source}: empty CSV file")
@@ -130,7 +283,7 @@ def poseset_from_csv(
     else:
         raise InputError(
             f"{source}: line 1: unknown CSV header; expected {','.join(CSV_QUAT_COLUMNS[:4])},... "
-            "or stamp,flange_m00,...,target_m23 (pose-pairs.md)"
+            "or stamp,flange_m00,...,target_m23 (docs/pose-pairs.md), or a pose stream t,x,y,z,qx,qy,qz,qw"
         )
     P, C, stamps = [], [], []
     for line, row in enumerate(rows[1:], start=2):
@@ -147,22 +300,29 @@ def poseset_from_csv(
         ):
             where = f"{source}: line {line} ({name})"
             if quat:
-                out.append(
-                    pose_from_dict(
-                        {"translation_m": chunk[:3].tolist(), "quat_xyzw": chunk[3:].tolist()}, where
-                    )
-                )
+                pose = {"translation_m": chunk[:3].tolist(), "quat_xyzw": chunk[3:].tolist()}
+                out.append(pose_from_dict(pose, where))
             else:
                 out.append(pose_from_dict(np.vstack([chunk.reshape(3, 4), [0, 0, 0, 1]]), where))
         stamps.append(stamp)
     if not P:
         raise InputError(f"{source}: no pose pairs after the header")
-    return {
-        "schema": schema_id("poseset"),
-        "configuration": configuration.value,
-        "frames": _frames(P, C, stamps),
-        "provenance": provenance,
-    }
+    return fmt.RawPairs(
+        kind=fmt.TABLE_CSV,
+        robot=np.stack(P),
+        camera=np.stack(C),
+        stamps_s=stamps,
+        configuration_hint="a CSV pose-pair table has no configuration; pass --configuration",
+    )
+
+
+def poseset_from_csv(
+    data: bytes, *, source: str, provenance: dict, configuration: Configuration | None
+) -> dict:
+    """Pose set from the CSV form (quaternion or 4x4 columns; metres, seconds)."""
+    return poseset_from_raw(
+        raw_from_csv(data, source), source=source, provenance=provenance, configuration=configuration
+    )
 
 
 def read_poses(
@@ -171,21 +331,49 @@ def read_poses(
     provenance: dict,
     configuration: Configuration | None = None,
     kinds: tuple[str, ...] = ("poseset",),
+    options: PairOptions | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> dict:
-    """Our artefact of one of ``kinds`` (YAML/MCAP), a YAML pose-pair table or a CSV table (as a pose set)."""
+    """Our artefact of one of ``kinds`` (YAML/MCAP), or pose pairs in any layout of docs/pose-pairs.md.
+
+    The layout is found from the content: our YAML table (``pairs:``) or CSV
+    table, camodocal's OpenCV FileStorage YAML, MoveIt's ``pose_samples.json``,
+    or a pose stream paired with ``options.camera_poses``. ``log`` receives
+    what was found and decided (the units, directions, configuration, pairing).
+    """
     from handeye_cli.io.artefact import decode_artefact, read_bytes
     from handeye_cli.io.yaml_codec import load as load_yaml
 
+    options = options or PairOptions()
     source = str(path)
     data = read_bytes(path)
-    if path.suffix.lower() == ".csv":
-        return poseset_from_csv(data, source=source, provenance=provenance, configuration=configuration)
-    if not data.startswith(b"\x89MCAP"):
+    kind = fmt.sniff(data, Path(source).suffix)
+    if kind != fmt.POSE_STREAM and options.camera_poses is not None:
+        raise InputError(
+            f"{source}: --camera-poses pairs two pose streams; this file is a {kind.split(' (')[0]}"
+        )
+    common = {"source": source, "provenance": provenance, "configuration": configuration, "options": options}
+    if kind == fmt.POSE_STREAM:
+        from handeye_cli.io.pose_streams import poseset_from_streams
+
+        return poseset_from_streams(data, source, provenance, configuration, options, log)
+    if kind == fmt.OPENCV_YAML:
+        return poseset_from_raw(fmt.read_opencv_pairs(data, source), log=log, **common)
+    if kind == fmt.MOVEIT_JSON:
+        return poseset_from_raw(fmt.read_moveit_json(data, source), log=log, **common)
+    if kind == fmt.TABLE_CSV:
+        return poseset_from_raw(raw_from_csv(data, source), log=log, **common)
+    if kind == "yaml":
         doc = load_yaml(data, source)
         if is_pose_pair_table(doc):
-            return poseset_from_table(doc, source=source, provenance=provenance, configuration=configuration)
+            return poseset_from_raw(raw_from_table(doc, source), log=log, **common)
     doc = decode_artefact(data, source)
     kind = doc["schema"].split("/")[1]
     if kind not in kinds:
         raise InputError(f"{source}: expected {' or '.join(kinds)}, got a {kind} artefact")
+    given = options.given()
+    if given:
+        raise InputError(
+            f"{source}: {given[0]} applies to pose-pair files from other tools, not to a {kind} artefact"
+        )
     return doc

@@ -396,7 +396,7 @@ def _is_recording_folder(directory: Path) -> bool:
     return str(manifest.get("schema", "")).startswith("handeye/recording/")
 
 
-def _check_replaceable(target: Path) -> None:
+def _check_replaceable(target: Path, companions: tuple[str, ...] = ()) -> None:
     if not target.exists():
         return
     if not target.is_dir():
@@ -408,7 +408,7 @@ def _check_replaceable(target: Path) -> None:
         raise InputError(
             f"{target}: directory is not empty and holds no handeye recording; choose another output"
         )
-    foreign = [name for name in entries if name not in FOLDER_ENTRIES]
+    foreign = [name for name in entries if name not in FOLDER_ENTRIES + companions]
     if foreign:
         raise InputError(
             f"{target}: holds files that are not part of a handeye recording ({', '.join(foreign)}); "
@@ -478,6 +478,7 @@ def write_recording_folder(
     robot_poses: list[tuple[int, np.ndarray]],
     base_frame: str = "base",
     flange_frame: str = "flange",
+    companions: dict[str, bytes] | None = None,
 ) -> None:
     """Write a recording as a folder of images and YAML (module docstring), all or nothing.
 
@@ -492,6 +493,9 @@ def write_recording_folder(
         Target folder; its parent must exist.
     manifest, cameras, images, robot_poses, base_frame, flange_frame
         As for :func:`write_recording_mcap`.
+    companions : dict of str to bytes, optional
+        Files written in the folder beside the recording (simulate's ground truth
+        and objects), by name; a target holding files of these names can be replaced.
 
     Raises
     ------
@@ -503,13 +507,15 @@ def write_recording_folder(
     rec = _prepare(manifest, cameras, images, robot_poses, base_frame, flange_frame)
     names = _image_files(rec)
     _check_references(rec.manifest, names)
-    _check_replaceable(target)
+    _check_replaceable(target, tuple(companions or ()))
     if not target.parent.is_dir():
         raise InputError(f"{target}: cannot write, directory '{target.parent}' does not exist")
     temp = _sibling(target, "tmp")
     try:
         temp.mkdir()  # mode 0o777 less the umask, like any folder the user makes
         _fill_folder(temp, rec, names)
+        for name, data in (companions or {}).items():
+            _write_file(temp / name, data)
         if target.exists():
             old = _sibling(target, "old")
             os.rename(target, old)
@@ -590,7 +596,7 @@ def read_recording_mcap(
     """Read back a recording written by :func:`write_recording_mcap`.
 
     Stamps come from the messages' ``timestamp``, not the MCAP log time
-    (recordings.md). The images are read lazily, in a second pass over the
+    (docs/recordings.md#stamps). The images are read lazily, in a second pass over the
     file, so a session's images need not all sit in memory.
 
     Parameters

@@ -1,4 +1,4 @@
-"""YAML codec for artefacts: deterministic bytes out, one-line errors in (style.md section 3).
+"""YAML codec for artefacts: deterministic bytes out, one-line errors in (docs/pipeline.md).
 
 The layout is fixed so that re-running a stage gives byte-identical files
 and small, readable diffs:
@@ -14,12 +14,22 @@ and small, readable diffs:
   content and never on object identity;
 * UTF-8, ``\\n`` line ends, width 100 (long flow lists wrap at a fixed column).
 
-Dumping always uses the pure-Python emitter so the bytes do not depend on
-whether libyaml is installed; loading uses libyaml when present (same
-result, faster on large detection files).
+Dumping uses libyaml's emitter when it is installed and the document holds
+only the strings both emitters write alike (printable ASCII, no empty or
+over-long keys), else the pure-Python emitter: the bytes never depend on
+whether libyaml is installed (a test compares the two on every artefact
+kind). Loading uses libyaml when present (same result, faster on large
+detection files).
+
+Loading is bounded: aliases may add at most :data:`MAX_ALIAS_NODES` nodes to
+a document ("billion laughs" bombs expand a few lines into billions), a
+recursive alias is refused, and integers are limited to 64 bits (:data:`MAX_INT`;
+``10**400`` would overflow later).
 """
 
 from __future__ import annotations
+
+import re
 
 import yaml
 
@@ -54,6 +64,49 @@ def _represent_str(dumper: yaml.SafeDumper, data: str) -> yaml.Node:
 _Dumper.add_representer(list, _represent_list)
 _Dumper.add_representer(str, _represent_str)
 
+_CDumper: type | None = None
+if hasattr(yaml, "CSafeDumper"):
+
+    class _CDumper(yaml.CSafeDumper):  # type: ignore[no-redef]
+        def ignore_aliases(self, data: object) -> bool:
+            return True
+
+    _CDumper.add_representer(list, _represent_list)
+    _CDumper.add_representer(str, _represent_str)
+
+#: Strings both emitters write alike: printable ASCII (the two analyse other code points apart).
+_ASCII_PRINTABLE = re.compile(r"[ -~]*")
+#: PyYAML writes a key of 128 characters or more as a complex key (``? key``), libyaml does not.
+_SIMPLE_KEY_MAX = 127
+
+
+def _libyaml_safe(doc: object) -> bool:
+    """Whether libyaml's emitter writes ``doc`` exactly as the pure-Python one does."""
+    stack = [doc]
+    match = _ASCII_PRINTABLE.fullmatch
+    while stack:
+        item = stack.pop()
+        if isinstance(item, dict):
+            for key, value in item.items():
+                if isinstance(key, str):
+                    if not key or len(key) > _SIMPLE_KEY_MAX or not match(key):
+                        return False
+                elif isinstance(key, (dict, list)):
+                    return False
+                stack.append(value)
+        elif isinstance(item, list):
+            stack.extend(v for v in item if isinstance(v, (dict, list, str)))
+        elif isinstance(item, str) and not match(item):
+            return False
+    return True
+
+
+#: Most nodes aliases may add to a document, beyond the nodes written out.
+MAX_ALIAS_NODES = 100_000
+#: Largest integer magnitude read (no field needs more than 64 bits).
+MAX_INT = 2**64
+_INT_TEXT_MAX = 80  # characters: 0b and 64 binary digits, with room for underscores
+
 
 class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
@@ -69,6 +122,62 @@ class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[mi
                     )
                 seen.add(key)
         return super().construct_mapping(node, deep=deep)
+
+    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
+        # a long digit string is refused before Python converts it (slow, and refused past 4300 digits)
+        value = None if len(node.value) > _INT_TEXT_MAX else super().construct_yaml_int(node)
+        if value is None or abs(value) > MAX_INT:
+            shown = (
+                node.value
+                if len(node.value) <= 24
+                else f"{node.value[:20]}... ({len(node.value)} characters)"
+            )
+            raise yaml.constructor.ConstructorError(
+                None, None, f"integer {shown} is too large (beyond 64 bits)", node.start_mark
+            )
+        return value
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _Loader.construct_yaml_int)
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return node.value
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def _check_aliases(root: yaml.Node) -> None:
+    """Refuse a node graph whose aliases expand it by more than MAX_ALIAS_NODES, or that is cyclic."""
+    size: dict[int, int] = {}  # expanded node count of each distinct node done
+    open_: set[int] = set()  # distinct nodes whose children are being counted
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            open_.discard(key)
+            size[key] = 1 + sum(size[id(child)] for child in _children(node))
+            continue
+        if key in size:
+            continue
+        if key in open_:
+            raise yaml.composer.ComposerError(
+                None, None, "recursive alias (a node inside itself)", node.start_mark
+            )
+        open_.add(key)
+        stack.append((node, True))
+        stack.extend((child, False) for child in _children(node) if id(child) not in size)
+    added = size[id(root)] - len(size)
+    if added > MAX_ALIAS_NODES:
+        raise yaml.composer.ComposerError(
+            None,
+            None,
+            f"aliases expand the document by {added} nodes (at most {MAX_ALIAS_NODES}; an alias bomb?)",
+            root.start_mark,
+        )
 
 
 # Artefacts are JSON-compatible: an unquoted 2024-05-01 stays the string it is in JSON
@@ -93,9 +202,10 @@ def dump(doc: dict) -> bytes:
     bytes
         The YAML document, ending in a newline.
     """
+    fast = _CDumper is not None and _libyaml_safe(doc)
     return yaml.dump(
         doc,
-        Dumper=_Dumper,
+        Dumper=_CDumper if fast else _Dumper,
         sort_keys=False,
         default_flow_style=False,
         allow_unicode=True,
@@ -127,8 +237,28 @@ def load(data: bytes, source: str) -> dict:
         ``<source>: line L: <problem>`` for malformed YAML or a duplicated key,
         or when the top level is not a mapping.
     """
+    doc = load_any(data, source)
+    if not isinstance(doc, dict):
+        got = "an empty document" if doc is None else f"a {type(doc).__name__}"
+        raise InputError(f"{source}: expected a mapping (key: value) at the top level, got {got}")
+    return doc
+
+
+def load_any(data: bytes, source: str) -> object:
+    """Decode one YAML document, whatever its top level (a list of links, a scalar); see :func:`load`."""
     try:
-        doc = yaml.load(data, Loader=_Loader)  # a SafeLoader: no Python objects from tags
+        loader = _Loader(data)  # a SafeLoader: no Python objects from tags
+        try:
+            node = loader.get_single_node()
+            if node is None:
+                return None
+            if b"&" in data:  # no anchor, no alias: nothing to expand
+                _check_aliases(node)
+            return loader.construct_document(node)
+        finally:
+            loader.dispose()
+    except RecursionError as err:
+        raise InputError(f"{source}: nested too deeply to read") from err
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         problem = (err.problem or "malformed YAML").removeprefix("but ")
@@ -141,7 +271,3 @@ def load(data: bytes, source: str) -> dict:
     except yaml.YAMLError as err:
         # ReaderError (bytes that are not UTF-8) and friends carry no line mark
         raise InputError(f"{source}: not readable as YAML ({' '.join(str(err).split())})") from err
-    if not isinstance(doc, dict):
-        got = "an empty document" if doc is None else f"a {type(doc).__name__}"
-        raise InputError(f"{source}: expected a mapping (key: value) at the top level, got {got}")
-    return doc

@@ -10,7 +10,7 @@ from __future__ import annotations
 import multiprocessing
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +34,7 @@ class DetectOptions:
     offset_search_ms: float = 200.0
     sync_tol_ms: float = 5.0  # images of different cameras this close share a frame index
     jobs: int = 1
+    detector_config: object = None  # core.markers.DetectorConfig (--detector-config), None: defaults
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -43,9 +44,9 @@ class _Task:
     frame: object  # the reader's image frame: decoded in the worker
 
 
-def _detect_task(task: _Task, board: BoardSpec, camera: CameraModel) -> dict:
+def _detect_task(task: _Task, board: BoardSpec, camera: CameraModel, config=None) -> dict:
     """Decode and detect one image (runs in a worker process)."""
-    from handeye_cli.core.detect import detect_board, normalise_image
+    from handeye_cli.core.detect import detect_board
 
     try:
         img = task.frame.decode()
@@ -57,11 +58,18 @@ def _detect_task(task: _Task, board: BoardSpec, camera: CameraModel) -> dict:
             "reason": "wrong_image_size",
             "detail": f"{img.shape[1]}x{img.shape[0]} px, camera info says {camera.width_px}x{camera.height_px}",
         }
-    det = detect_board(normalise_image(img), board, camera)
+    # the colour image, not its grey: the marker detectors remove coloured overlays by their colour
+    det = detect_board(img, board, camera, config)
     out: dict = {"status": "ok" if det.ok else "failed"}
+    if det.finder is not None:
+        out["finder"] = det.finder
     if not det.ok:
         out["reason"] = det.reason
+        if det.detail:
+            out["detail"] = det.detail
         return out
+    if det.half_turn_ambiguous:
+        out["corner_order"] = "detected"  # one of two readings; _resolve_half_turn decides
     out["corners_px"] = det.corners_px.tolist()
     out["point_ids"] = [int(i) for i in det.point_ids]
     out["cam_T_target"] = pose_to_dict(det.cam_T_target)
@@ -94,11 +102,11 @@ def _one_thread() -> None:
 class _Bound:
     """A picklable ``task -> result`` with the board and cameras bound."""
 
-    def __init__(self, board: BoardSpec, cameras: dict[str, CameraModel]):
-        self.board, self.cameras = board, cameras
+    def __init__(self, board: BoardSpec, cameras: dict[str, CameraModel], config=None):
+        self.board, self.cameras, self.config = board, cameras, config
 
     def __call__(self, task: _Task) -> dict:
-        return _detect_task(task, self.board, self.cameras[task.camera_id])
+        return _detect_task(task, self.board, self.cameras[task.camera_id], self.config)
 
 
 def _frame_indices(stamps_ns: list[int], tol_ns: int) -> list[int]:
@@ -132,27 +140,45 @@ def run(
     """
     cameras: dict[str, CameraModel] = dict(recording.cameras)
     tasks = (_Task(stamp_ns=f.stamp_ns, camera_id=f.camera_id, frame=f) for f in recording.image_frames())
-    bound = _Bound(board, cameras)
-    stamps, cam_ids, results = [], [], []
+    bound = _Bound(board, cameras, options.detector_config)
+    stamps, cam_ids, results, sources = [], [], [], []
+    not_found: list[_Task] = []
     executor = None
+    poses_future: Future | None = None
     if options.jobs > 1:
         # forkserver, not fork: forking a process whose OpenCV or BLAS threads hold a lock deadlocks
         context = multiprocessing.get_context("forkserver")
         executor = ProcessPoolExecutor(options.jobs, mp_context=context, initializer=_one_thread)
+        # The robot poses are read while the workers detect (the main process mostly waits for
+        # them); each read opens the recording's files on its own. Profiled on 200 simulated
+        # 1280x960 images with 50 Hz poses (bench/bench_detect.py): 8.2 s of reading poses
+        # against 11.8 s of decoding and detecting.
+        reader = ThreadPoolExecutor(1)
+        poses_future = reader.submit(recording.robot_poses)
+        reader.shutdown(wait=False)  # the submitted read still runs to its end
     try:
         for task, result in zip_tasks(tasks, executor, bound, window=2 * max(options.jobs, 1)):
             stamps.append(task.stamp_ns)
             cam_ids.append(task.camera_id)
             results.append(result)
+            sources.append(recording.frame_source(task.frame))
+            if result.get("reason") == "board_not_found" and len(not_found) < 3:
+                not_found.append(task)  # decoded again for the message, if no image has the board
             if progress:
                 progress(1)
     finally:
         if executor is not None:
             executor.shutdown()
     if not results:
-        raise InputError("the recording holds no images")
+        raise InputError(f"{recording.source}: the recording holds no images")
 
-    robot_t, robot_P = recording.robot_poses()
+    robot_t, robot_P = recording.robot_poses() if poses_future is None else poses_future.result()
+    timing_known = getattr(recording, "timing_known", True)
+    if not timing_known and options.time_offset_ms is None:
+        raise InputError(
+            f"{recording.source}: the recording has no time stamps (frames pair with poses by name or "
+            "order), so no clock offset can be estimated; drop --estimate-time-offset"
+        )
     offset_ns = _offset(options, stamps, cam_ids, results, robot_t, robot_P)
     matched = match_poses(
         np.asarray(stamps), robot_t, robot_P, max_dt_ns=int(options.max_dt_ms * 1e6), offset_ns=offset_ns
@@ -163,7 +189,11 @@ def run(
     for k, (t, cid, res) in enumerate(zip(stamps, cam_ids, results, strict=True)):
         entry: dict = {"index": indices[k], "stamp_ns": int(t), "camera_id": cid, **res}
         entry["robot_dt_ms"] = float(min(matched.dt_ns[k], 10**15) / 1e6)
-        entry["moving"] = bool(moving[k])
+        # invented stamps say nothing of the robot's motion: static, timing unknown (never "moving")
+        entry["moving"] = bool(moving[k]) and timing_known
+        if not timing_known:
+            entry["timing"] = "unknown"
+        entry["source"] = sources[k]
         if matched.ok[k]:
             entry["base_T_flange"] = pose_to_dict(matched.base_T_flange[k])
         elif entry["status"] == "ok":
@@ -174,10 +204,16 @@ def run(
             )
             entry.pop("cam_T_target", None)
         frames.append(entry)
+    if board.half_turn_symmetric:
+        _resolve_half_turn(frames, board, configuration)
     _add_stereo(frames, cameras, known_cameras or [], board)
     if not any(f["status"] == "ok" for f in frames):
         reasons = sorted({f.get("reason", "") for f in frames})
-        raise UnsolvableError(f"no image has both the board and a robot pose (reasons: {', '.join(reasons)})")
+        found = _found_instead(not_found, board) if not any(r["status"] == "ok" for r in results) else None
+        raise UnsolvableError(
+            f"no image has both the board and a robot pose (reasons: {', '.join(reasons)})"
+            + (f"; found instead: {found}" if found else "")
+        )
     doc = {
         "schema": schema_id("detections"),
         "configuration": configuration,
@@ -191,6 +227,64 @@ def run(
     doc["frames"] = frames
     doc["provenance"] = provenance
     return doc
+
+
+def _found_instead(tasks: list[_Task], board: BoardSpec) -> str | None:
+    """What a few of the images hold instead of the spec's board (core/board_search.py), or None."""
+    from handeye_cli.core.board_search import describe_found
+
+    images = []
+    for task in tasks:
+        try:
+            images.append(task.frame.decode())
+        except InputError:
+            continue
+    return describe_found(images, board)
+
+
+def _resolve_half_turn(frames: list[dict], board: BoardSpec, configuration: str) -> None:
+    """A half-turn-symmetric board: each frame's reading from the robot's motion (core/symmetry.py).
+
+    Per camera, over its frames with the board and a robot pose; sets
+    ``corner_order`` to ``detected`` or ``rotated`` (pose, ids and covariance
+    turned), or fails the frame with ``ambiguous_orientation`` where the
+    motion cannot decide (with the reason in ``detail``).
+    """
+    from handeye_cli.core.detect import Detection
+    from handeye_cli.core.symmetry import half_turned, resolve_half_turn
+    from handeye_cli.model import pose_from_dict
+
+    for cid in sorted({f["camera_id"] for f in frames}):
+        ok = [f for f in frames if f["camera_id"] == cid and f["status"] == "ok"]
+        C = np.array([pose_from_dict(f["cam_T_target"], "cam_T_target") for f in ok]).reshape(-1, 4, 4)
+        P = np.array([pose_from_dict(f["base_T_flange"], "base_T_flange") for f in ok]).reshape(-1, 4, 4)
+        res = resolve_half_turn(C, P, configuration)
+        for f, rotate, decided in zip(ok, res.rotate, res.decided, strict=True):
+            if not decided:
+                f.update(status="failed", reason="ambiguous_orientation", corner_order="undetermined")
+                f["detail"] = f"half-turn-symmetric board: {res.detail}"
+                for key in ("cam_T_target", "cov_cam_T_target", "corners_px", "point_ids", "reproj_rms_px"):
+                    f.pop(key, None)
+                continue
+            f["corner_order"] = "rotated" if rotate else "detected"
+            if not rotate:
+                continue
+            det = half_turned(
+                Detection(
+                    ok=True,
+                    reason=None,
+                    corners_px=np.asarray(f["corners_px"]),
+                    point_ids=np.asarray(f["point_ids"]),
+                    cam_T_target=pose_from_dict(f["cam_T_target"], "cam_T_target"),
+                    reproj_rms_px=f["reproj_rms_px"],
+                    cov_cam_T_target=np.asarray(f["cov_cam_T_target"]),
+                ),
+                board,
+            )
+            f["corners_px"] = det.corners_px.tolist()
+            f["point_ids"] = [int(i) for i in det.point_ids]
+            f["cam_T_target"] = pose_to_dict(det.cam_T_target)
+            f["cov_cam_T_target"] = det.cov_cam_T_target.tolist()
 
 
 def _add_stereo(
@@ -300,9 +394,12 @@ def summary(doc: dict) -> str:
         moving = sum(f["moving"] for f in ok)
         rms = np.sqrt(np.mean([f["reproj_rms_px"] ** 2 for f in ok])) if ok else float("nan")
         failed = ", ".join(f"{n} {r}" for r, n in sorted(reasons.items())) or "none failed"
+        motion = f"{moving} taken while moving"
+        if any(f.get("timing") == "unknown" for f in frames):
+            motion = "no time stamps: static, timing unknown"
         lines.append(
             f"{cid}: {len(ok)}/{len(frames)} images with the board and a robot pose ({failed}); "
-            f"reprojection RMS {rms:.3f} px; {moving} taken while moving"
+            f"reprojection RMS {rms:.3f} px; {motion}"
         )
     lines.append(f"time offset camera - robot: {doc['time_offset_ms']:.1f} ms")
     return "\n".join(lines)

@@ -13,12 +13,13 @@ from handeye_cli.model import Configuration, pose_from_dict, schema_id
 
 @dataclass(frozen=True, kw_only=True)
 class FilterOptions:
-    """Thresholds, in the units of the command line's options."""
+    """Thresholds, in the units of the command line's options; None: from the set's own noise
+    (:mod:`handeye_cli.core.filter.tolerances`)."""
 
-    max_reproj_px: float = 1.0  # board pose fits its corners worse than this: dropped
+    max_reproj_px: float | None = None  # board pose fits its corners worse than this: dropped
     keep_moving: bool = False
-    angle_tol_deg: float = 0.5  # screw invariants: rotation angles of robot and camera motion agree
-    pitch_tol_mm: float = 2.0  # and their translations along the screw axis
+    angle_tol_deg: float | None = None  # screw invariants: rotation angles of robot and camera motion agree
+    pitch_tol_mm: float | None = None  # and their translations along the screw axis
     min_inliers: int = 6
     ransac: bool = True
     conventions: bool = True
@@ -27,12 +28,49 @@ class FilterOptions:
     seed: int = 0
 
 
-def frames_from_detections(doc: dict, options: FilterOptions) -> tuple[list[dict], list[dict]]:
+def reprojection_tolerances(doc: dict, options: FilterOptions) -> dict:
+    """Per camera, the reprojection tolerance: given, or from its frames' RMS (median + 5 robust sigma)."""
+    from handeye_cli.core.filter.tolerances import given, reprojection_tolerance
+
+    rms: dict[str, list[float]] = {}
+    for e in doc["frames"]:
+        values = rms.setdefault(e["camera_id"], [])
+        if e["status"] == "ok" and e.get("reproj_rms_px") is not None:
+            values.append(float(e["reproj_rms_px"]))
+    if options.max_reproj_px is not None:
+        return {cid: given("max_reproj_px", options.max_reproj_px) for cid in sorted(rms)}
+    return {cid: reprojection_tolerance(np.array(v)) for cid, v in sorted(rms.items())}
+
+
+def timing_unknown(entry: dict) -> bool:
+    """The frame comes from a recording without time stamps: static, timing unknown, never moving."""
+    return entry.get("timing") == "unknown"
+
+
+def tolerance_option(value: str, flag: str) -> float | None:
+    """A tolerance option's value: None for ``auto``, else a finite positive number (InputError)."""
+    if value.strip().lower() == "auto":
+        return None
+    try:
+        number = float(value)
+    except ValueError:
+        number = float("nan")
+    if not (np.isfinite(number) and number > 0):
+        raise InputError(f"{flag} {value!r}: expected auto or a positive number")
+    return number
+
+
+def frames_from_detections(
+    doc: dict, options: FilterOptions, tolerances: dict | None = None
+) -> tuple[list[dict], list[dict]]:
     """Frames with a usable cam0 observation, and the dropped table (one row per dropped observation).
 
     A frame needs its reference camera (cam0): the other cameras of a rig
-    join it when their own detection is good.
+    join it when their own detection is good. ``tolerances``: the
+    reprojection tolerance per camera (default :func:`reprojection_tolerances`).
     """
+    if tolerances is None:
+        tolerances = reprojection_tolerances(doc, options)
     by_frame: dict[int, dict[str, dict]] = {}
     for entry in doc["frames"]:
         by_frame.setdefault(entry["index"], {})[entry["camera_id"]] = entry
@@ -41,7 +79,7 @@ def frames_from_detections(doc: dict, options: FilterOptions) -> tuple[list[dict
         observations = []
         for cid in sorted(by_frame[index]):
             e = by_frame[index][cid]
-            reason, detail = _drop_reason(e, options)
+            reason, detail = _drop_reason(e, options, tolerances.get(cid))
             if reason is not None:
                 row = {"index": index, "camera_id": cid, "reason": reason}
                 if detail:
@@ -72,16 +110,17 @@ def frames_from_detections(doc: dict, options: FilterOptions) -> tuple[list[dict
     return kept, dropped
 
 
-def _drop_reason(e: dict, options: FilterOptions) -> tuple[str | None, str | None]:
+def _drop_reason(e: dict, options: FilterOptions, tol) -> tuple[str | None, str | None]:
     if e["status"] != "ok":
         return e.get("reason", "failed"), e.get("detail")
     if "base_T_flange" not in e:
         return "no_robot_pose", None
-    if e.get("moving") and not options.keep_moving:
+    if e.get("moving") and not options.keep_moving and not timing_unknown(e):
         return "moving", f"taken while the robot moved (robot_dt {e.get('robot_dt_ms', 0):.1f} ms)"
     rms = e.get("reproj_rms_px")
-    if rms is not None and rms > options.max_reproj_px:
-        return "reprojection", f"{rms:.2f} px > --max-reproj-px {options.max_reproj_px}"
+    if rms is not None and tol is not None and rms > tol.value:
+        how = "auto" if tol.auto else "given"
+        return "reprojection", f"{rms:.2f} px > --max-reproj-px {tol.value:.3g} ({how})"
     return None, None
 
 
@@ -97,7 +136,7 @@ def _arrays(frames: list[dict], source: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> dict:
-    """The pose set from a validated detections document or pose set (handeye-math.md sections 5 and 6).
+    """The pose set from a validated detections document or pose set (docs/invariants-and-conventions.md).
 
     Frames go when their detection failed, fit badly, moved or lack a robot
     pose; then the motions are checked against each other by the screw
@@ -113,14 +152,23 @@ def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> 
     """
     from handeye_cli.core import filter as core
 
+    checks: dict = {}
     if doc["schema"].startswith("handeye/detections/"):
-        kept, dropped = frames_from_detections(doc, options)
+        reproj = reprojection_tolerances(doc, options)
+        checks["tolerances"] = {"max_reproj_px": {cid: t.to_dict() for cid, t in reproj.items()}}
+        kept, dropped = frames_from_detections(doc, options, reproj)
+        unknown = sum(timing_unknown(e) for e in doc["frames"] if e["camera_id"] == "cam0")
+        if unknown:
+            checks["timing"] = {
+                "unknown_frames": int(unknown),
+                "note": "no time stamps in the recording: these frames are taken as static (never dropped "
+                "as moving); hold the robot still at every pose",
+            }
     else:
         kept, dropped = list(doc["frames"]), list(doc.get("dropped", []))
-    _need(kept, dropped, 3)
+    _need(kept, dropped, 3, source)
     cfg = Configuration(doc["configuration"])
     dof = options.dof if options.dof is not None else doc.get("dof")
-    checks: dict = {}
     P, C = _arrays(kept, source)
     try:
         if options.conventions:
@@ -129,9 +177,13 @@ def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> 
             if not diag.ok:
                 raise InputError(f"{source}: {diag.verdict}")
         if options.ransac and len(kept) >= options.min_inliers:
+            angle_t, pitch_t = _invariant_tolerances(P, C, cfg, options)
+            checks.setdefault("tolerances", {}).update(
+                angle_tol_deg=angle_t.to_dict(), pitch_tol_mm=pitch_t.to_dict()
+            )
             rng = np.random.default_rng(options.seed)
             ff = core.ransac_frames(
-                P, C, cfg, rng=rng, angle_tol_deg=options.angle_tol_deg, pitch_tol_mm=options.pitch_tol_mm,
+                P, C, cfg, rng=rng, angle_tol_deg=angle_t.value, pitch_tol_mm=pitch_t.value,
                 min_inliers=options.min_inliers, dof=dof,
             )  # fmt: skip
             checks["ransac"] = {"iterations": int(ff.iterations), "outliers": int((~ff.inliers).sum())}
@@ -141,7 +193,7 @@ def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> 
                         {"index": f["index"], "camera_id": "cam0", "reason": "outlier", "detail": reason}
                     )
             kept = [f for f, inlier in zip(kept, ff.inliers, strict=True) if inlier]
-            _need(kept, dropped, 3)
+            _need(kept, dropped, 3, source)
             P, C = _arrays(kept, source)
         if options.max_poses is not None and len(kept) > options.max_poses:
             best = core.best_subset(P, C, cfg, options.max_poses, dof=dof)
@@ -196,12 +248,42 @@ def _finite(value: float) -> float | None:
     return float(value) if np.isfinite(value) else None
 
 
-def _need(kept: list, dropped: list, n: int) -> None:
+def _invariant_tolerances(P: np.ndarray, C: np.ndarray, cfg: Configuration, options: FilterOptions) -> tuple:
+    """``(angle_tol_deg, pitch_tol_mm)`` as :class:`~handeye_cli.core.filter.tolerances.Tolerance`: given,
+    or from the set's screw-invariant differences."""
+    from handeye_cli.core.filter.tolerances import given, invariant_tolerances
+
+    if options.angle_tol_deg is not None and options.pitch_tol_mm is not None:
+        return given("angle_tol_deg", options.angle_tol_deg), given("pitch_tol_mm", options.pitch_tol_mm)
+    angle, pitch = invariant_tolerances(P, C, cfg)
+    if options.angle_tol_deg is not None:
+        angle = given("angle_tol_deg", options.angle_tol_deg)
+    if options.pitch_tol_mm is not None:
+        pitch = given("pitch_tol_mm", options.pitch_tol_mm)
+    return angle, pitch
+
+
+#: The option that keeps the frames dropped for each reason.
+KEEP_OPTION = {
+    "moving": "--keep-moving keeps frames taken while the robot moved",
+    "reprojection": "--max-reproj-px N raises the reprojection tolerance",
+    "outlier": "--no-ransac keeps inconsistent frames (or raise --angle-tol-deg / --pitch-tol-mm)",
+    "no_robot_pose": "pair every image with a robot pose (check the pose files or topics)",
+}
+
+
+def _need(kept: list, dropped: list, n: int, source: str) -> None:
     if len(kept) < n:
-        reasons = sorted({d["reason"] for d in dropped})
+        frames: dict[str, set] = {}
+        for d in dropped:
+            frames.setdefault(d["reason"], set()).add(d["index"])
+        counts = {reason: len(indices) for reason, indices in frames.items()}
+        listed = ", ".join(f"{r} {k} frames" for r, k in sorted(counts.items())) or "none"
+        hints = [KEEP_OPTION[r] for r in sorted(counts, key=lambda r: -counts[r]) if r in KEEP_OPTION]
+        hint = f"; {'; '.join(hints)}" if hints else ""
         raise UnsolvableError(
-            f"only {len(kept)} usable frames after filtering (dropped: {', '.join(reasons) or 'none'}); "
-            f"at least {n} are needed"
+            f"{source}: only {len(kept)} usable frames after filtering (dropped: {listed}); "
+            f"at least {n} are needed{hint}"
         )
 
 
@@ -212,6 +294,13 @@ def summary(doc: dict) -> str:
     lines = [f"robot: {sol['robot_type']}"]
     if "conventions" in checks:
         lines.append(f"conventions: {checks['conventions']['verdict']}")
+    for name, tol in checks.get("tolerances", {}).items():
+        for cid, t in tol.items() if name == "max_reproj_px" else [("", tol)]:
+            lines.append(f"tolerance --{name.replace('_', '-')}{' ' + cid if cid else ''}: {t['words']}")
+    if "timing" in checks:
+        lines.append(
+            f"timing unknown for {checks['timing']['unknown_frames']} frames: {checks['timing']['note']}"
+        )
     lines.append(f"kept {len(doc['frames'])} frames; dropped:")
     for d in doc["dropped"]:
         detail = f" ({d['detail']})" if d.get("detail") else ""

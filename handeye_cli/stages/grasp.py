@@ -56,6 +56,11 @@ class Workspace:
         )
 
 
+#: No robot reaches a target farther than this from its base origin, m (the largest industrial arms
+#: reach about 4 m): beyond it the calibration or the objects are wrong (units, a swapped pose).
+MAX_DISTANCE_M = 20.0
+
+
 @dataclass(frozen=True, kw_only=True, eq=False)
 class GraspOptions:
     """What the user asked for, in SI units (the CLI converts mm once)."""
@@ -66,6 +71,7 @@ class GraspOptions:
     workspace: Workspace = field(default_factory=Workspace)
     base_T_current: np.ndarray | None = None  # (4, 4) current flange pose in base, m
     object_sigma_m: float = 0.0  # 1-sigma of observed positions per camera axis, m
+    max_distance_m: float | None = MAX_DISTANCE_M  # sanity limit from the base origin; None: none
 
 
 def _numbers(text: str, count: int, option: str, names: str) -> list[float]:
@@ -401,7 +407,7 @@ def _flange_z(options: GraspOptions, cal: _Calibration) -> str:
         return cal.flange_z
     if options.base_T_current is not None and abs(options.base_T_current[2, 2]) > 0.5:
         return "up" if options.base_T_current[2, 2] > 0 else "down"
-    return "down"  # what most SCARA and Delta controllers report (handeye-math.md section 4)
+    return "down"  # what most SCARA and Delta controllers report (docs/four-dof.md#one-vertical-axis)
 
 
 def run(
@@ -521,6 +527,12 @@ def _target(
             why = f"approach pose {why}"  # the grasp fits, the way in does not
         if why is not None:
             reasons.append(why)
+    distance_m = float(np.linalg.norm(p))
+    if options.max_distance_m is not None and distance_m > options.max_distance_m:
+        reasons.append(
+            f"{distance_m:.1f} m from the base origin, beyond --max-distance-m {options.max_distance_m:g} "
+            "(check the calibration's and the objects' units)"
+        )
     t: dict = {"object_id": s.object_id, "camera_id": s.camera_id}
     if s.stamp_ns is not None:
         t["stamp_ns"] = s.stamp_ns

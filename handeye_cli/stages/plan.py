@@ -2,7 +2,7 @@
 
 The scenario's ``truth`` is read as the rough camera and board poses, its
 ``errors`` as the expected noise and its ``constraints`` as the height a
-4-DOF solve will be given (handeye-math.md section 4).
+4-DOF solve will be given (docs/four-dof.md#what-the-user-gives).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from handeye_cli.core import plan as core
 from handeye_cli.core import se3
 from handeye_cli.core import simulate as sim
 from handeye_cli.core.solve import VerticalConstraint
-from handeye_cli.errors import UnsolvableError
+from handeye_cli.errors import InputError, UnsolvableError
 from handeye_cli.model import pose_to_dict, schema_id
 from handeye_cli.stages.solve import CONSTRAINT_OPTIONS, SolveOptions, merged_constraints
 
@@ -25,7 +25,7 @@ from handeye_cli.stages.solve import CONSTRAINT_OPTIONS, SolveOptions, merged_co
 _STREAM_RANDOM, _STREAM_PLAN = range(2)
 
 _METHOD = (
-    "linearised reprojection refinement at the scenario's rough X and Y (handeye-math.md section 9): "
+    "linearised reprojection refinement at the scenario's rough X and Y (docs/solvers.md#planning): "
     "every camera's corners and the robot priors, robot corrections marginalised"
 )
 
@@ -123,7 +123,12 @@ def run(doc: dict, *, source: str, options: PlanOptions, provenance: dict) -> di
     UnsolvableError
         When the workspace shows the board in too few poses, or the plan cannot determine X.
     """
-    sc = scenario_from_dict(doc, source)
+    try:
+        sc = scenario_from_dict(doc, source)
+    except InputError as err:  # the board and camera checks know no file name: say which it was
+        if str(err).startswith(source):
+            raise
+        raise InputError(f"{source}: {err}") from err
     rb = sc.robot
     n = rb.n_poses if options.poses is None else options.poses
     noise_values, noise_source = _noise(sc.errors, options)

@@ -14,6 +14,7 @@ import numpy as np
 from handeye_cli.convert import UNKNOWNS, camera_to_dict, robot_to_dict, scenario_from_dict, unknowns_to_dict
 from handeye_cli.core import se3
 from handeye_cli.core import simulate as sim
+from handeye_cli.errors import InputError
 from handeye_cli.model import Configuration, pose_to_dict, schema_id
 
 #: Separate seeded streams, so that adding images never changes the poses.
@@ -31,7 +32,12 @@ class SimulatedSession:
 
 def run(scenario_doc: dict, *, source: str, seed: int) -> SimulatedSession:
     """Simulate the session a validated scenario document describes."""
-    sc = scenario_from_dict(scenario_doc, source)
+    try:
+        sc = scenario_from_dict(scenario_doc, source)
+    except InputError as err:  # the board and camera checks know no file name: say which it was
+        if str(err).startswith(source):
+            raise
+        raise InputError(f"{source}: {err}") from err
     rng = np.random.default_rng([seed, _STREAM_POSES])
     return SimulatedSession(session=sim.simulate_session(sc, rng), scenario_doc=scenario_doc, seed=seed)
 

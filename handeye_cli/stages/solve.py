@@ -7,12 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from handeye_cli.convert import UNKNOWNS, pose_with_matrix
-from handeye_cli.core.se3 import rotation_distance, rotvec_from_matrix
+from handeye_cli.core.se3 import rotation_distance
 from handeye_cli.core.solve import VerticalConstraint, loop_residuals, solve
 from handeye_cli.errors import HandeyeError, InputError
 from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict, schema_id
+from handeye_cli.stages.solve_text import noise_words, ros_static_transform, summary  # noqa: F401 (re-exported)
 
-#: Constraint keys of the pose set (pose-pairs.md) and the CLI options that override them.
+#: Constraint keys of the pose set (docs/four-dof.md#what-the-user-gives) and the CLI options that override them.
 CONSTRAINT_OPTIONS = {
     "target_height_m": "--target-height-mm",
     "target_z_in_base_m": "--target-z-in-base-mm",
@@ -43,6 +44,7 @@ class SolveOptions:
     corner_sigma_px: float | None = None  # None: from the PnP residuals
     estimate_rig: bool = False
     systematic: str = "none"
+    estimate_noise: bool = True  # variance components from the residuals; False trusts the sigmas given
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -53,11 +55,12 @@ class PoseArrays:
     indices: list[int]  # frame indices of the pose set
     base_T_flange: np.ndarray  # (N, 4, 4) reported flange in base, m
     cam_T_target: np.ndarray  # (N, 4, 4) board in cam0, m
+    cov_cam_T_target: np.ndarray | None = None  # (N, 6, 6) when every cam0 observation carries one
 
 
 def pose_arrays(doc: dict, source: str) -> PoseArrays:
     """Robot poses and cam0 board poses of every frame that cam0 observed."""
-    P, C, idx = [], [], []
+    P, C, idx, cov = [], [], [], []
     for f in doc["frames"]:
         obs = [o for o in f["observations"] if o["camera_id"] == "cam0"]
         if not obs:
@@ -66,6 +69,7 @@ def pose_arrays(doc: dict, source: str) -> PoseArrays:
         P.append(pose_from_dict(f["base_T_flange"], f"{where}.base_T_flange"))
         C.append(pose_from_dict(obs[0]["cam_T_target"], f"{where}.cam_T_target"))
         idx.append(int(f["index"]))
+        cov.append(obs[0].get("cov_cam_T_target"))
     if not P:
         raise InputError(f"{source}: no frame has an observation by cam0, the reference camera")
     return PoseArrays(
@@ -73,6 +77,7 @@ def pose_arrays(doc: dict, source: str) -> PoseArrays:
         indices=idx,
         base_T_flange=np.stack(P),
         cam_T_target=np.stack(C),
+        cov_cam_T_target=np.asarray(cov, dtype=float) if all(c is not None for c in cov) else None,
     )
 
 
@@ -147,6 +152,8 @@ def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> d
     if doc.get("cameras"):
         out["cameras"] = doc["cameras"]
     vc = diag.pop("vertical_correction", None)
+    if vc is not None and not vc.get("applied") and "not used" not in vc.get("reason", ""):
+        vc = None  # 6-DOF without a height given: nothing to say about a height (issue 10 item 7)
     if vc is not None:
         vc = dict(vc)
         if vc.get("source") in constraint_source:
@@ -225,7 +232,9 @@ def _uncertainty(cfg: Configuration, refinement: dict | None, vc: dict | None) -
         unc["transforms"] = refinement["sigmas"]
     else:
         unc["method"] = "none: the linear solvers give no covariance; use --refine"
-    if vc is not None:
+    if refinement is not None and refinement.get("noise"):
+        unc["noise"] = refinement["noise"]
+    if vc is not None and vc.get("applied"):
         unc["unobservable"] = [
             f"{x_key} height along base z: not seen by the motion; fixed by {vc.get('source')} "
             f"with 1-sigma {1e3 * (vc.get('sigma_m') or 0.0):.3g} mm"
@@ -234,9 +243,10 @@ def _uncertainty(cfg: Configuration, refinement: dict | None, vc: dict | None) -
 
 
 def _refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constraint) -> dict:
-    """Robot-world refinement with robot priors (handeye-math.md section 9, pose pairs only)."""
+    """Robot-world refinement with robot priors (docs/solvers.md#pose-pairs-only)."""
     from handeye_cli.core.solve.refine import refine
 
+    cam_covariances = arrays.cov_cam_T_target
     cam_deg, cam_mm, estimated = options.cam_sigma_deg, options.cam_sigma_mm, False
     if cam_deg is None or cam_mm is None:
         # no stated camera accuracy: take it from the linear solution's loop scatter, less the robot's share
@@ -261,7 +271,17 @@ def _refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constr
         dof=result.dof,
         constraint=constraint,
         loss=options.loss,
+        cam_covariances=cam_covariances,
+        estimate_noise=options.estimate_noise,
     )
+    if r.noise is not None:
+        robot_deg = float(np.degrees(r.noise.sigmas["robot_rad"]))
+        robot_mm = float(1e3 * r.noise.sigmas["robot_m"])
+        if "cam_rad" in r.noise.sigmas:
+            cam_deg = float(np.degrees(r.noise.sigmas["cam_rad"]))
+            cam_mm = float(1e3 * r.noise.sigmas["cam_m"])
+    else:
+        robot_deg, robot_mm = options.robot_sigma_deg, options.robot_sigma_mm
     x_key, y_key = UNKNOWNS[arrays.configuration]
     sig = _transform_sigmas(x_key, y_key, r)
     corrections = [
@@ -272,17 +292,27 @@ def _refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constr
         }
         for i, c in zip(arrays.indices, r.robot_corrections, strict=True)
     ]
-    summary = {
-        "method": "robot-world refinement of the pose pairs with robot priors (handeye-math.md section 9)",
+    info = {
+        "method": "robot-world refinement of the pose pairs with robot priors (docs/solvers.md#pose-pairs-only)",
         "cam_sigma_deg": float(cam_deg),
         "cam_sigma_mm": float(cam_mm),
-        "cam_sigma_estimated": estimated,
-        "robot_sigma_deg": options.robot_sigma_deg,
-        "robot_sigma_mm": options.robot_sigma_mm,
+        "cam_sigma_estimated": estimated or r.noise is not None,
+        "cam_covariances": "per pose, from the pose set"
+        if cam_covariances is not None
+        else "per-axis sigmas",
+        "robot_sigma_deg": robot_deg,
+        "robot_sigma_mm": robot_mm,
         "loss": options.loss,
         **{k: v for k, v in r.diagnostics.items() if isinstance(v, (int, float, str, bool))},
     }
-    return {"sigmas": sig, "robot_corrections": corrections, "summary": summary, "X": r.X, "Y": r.Y}
+    return {
+        "sigmas": sig,
+        "robot_corrections": corrections,
+        "summary": info,
+        "X": r.X,
+        "Y": r.Y,
+        "noise": noise_report(r.noise, options),
+    }
 
 
 def _transform_sigmas(x_key: str, y_key: str, r) -> list[dict]:
@@ -362,6 +392,7 @@ def _refine_corners(
         constraint=constraint,
         systematic=options.systematic,
         loss=options.loss,
+        estimate_noise=options.estimate_noise,
     )
     x_key, y_key = UNKNOWNS[arrays.configuration]
     corrections = [
@@ -375,12 +406,12 @@ def _refine_corners(
         }
         for k, i in enumerate(arrays.indices)
     ]
-    summary = {
-        "method": "reprojection refinement of every camera's corners with robot priors (handeye-math.md section 9)",
+    info = {
+        "method": "reprojection refinement of every camera's corners with robot priors (docs/solvers.md#corner-bundle)",
         "corner_sigma_px": float(r.corner_sigma_px),
         "corner_sigma_estimated": bool(r.corner_sigma_estimated),
-        "robot_sigma_deg": options.robot_sigma_deg,
-        "robot_sigma_mm": options.robot_sigma_mm,
+        "robot_sigma_deg": float(r.robot_sigma_deg),
+        "robot_sigma_mm": float(r.robot_sigma_mm),
         "loss": options.loss,
         "iterations": int(r.n_iterations),
         "cost_before": float(r.cost_before),
@@ -390,7 +421,7 @@ def _refine_corners(
     }
     if r.systematic is not None and options.systematic != "none":
         names = r.systematic.model.parameter_names
-        summary["systematic"] = {
+        info["systematic"] = {
             "model": options.systematic,
             "values": {n: float(v) for n, v in zip(names, r.systematic_values, strict=True)},
             "sigmas": {
@@ -403,16 +434,49 @@ def _refine_corners(
     return {
         "sigmas": sig,
         "robot_corrections": corrections,
-        "summary": summary,
+        "summary": info,
         "X": r.X,
         "Y": r.Y,
         "reproj_rms_px": float(r.reproj_rms_px),
         "cam0_T_cams": r.cam0_T_cams,
+        "noise": noise_report(r.noise, options),
     }
 
 
+_NOISE_UNITS = {
+    "robot_m": ("robot_sigma_mm", 1e3),
+    "robot_rad": ("robot_sigma_deg", float(np.degrees(1.0))),
+    "cam_m": ("cam_sigma_mm", 1e3),
+    "cam_rad": ("cam_sigma_deg", float(np.degrees(1.0))),
+    "cam_scale": ("cam_covariance_scale", 1.0),  # 1-sigma factor on the pose set's covariances
+}
+
+
+def noise_report(noise, options: SolveOptions) -> dict | None:
+    """The variance-component estimate in human units (``_mm``, ``_deg``, ``_px``), or None."""
+    if noise is None:
+        return None
+    out: dict = {
+        "method": "variance-component estimation from the residuals (Foerstner; docs/solvers.md)",
+        "iterations": int(noise.iterations),
+        "converged": bool(noise.converged),
+    }
+    for group, sigma in noise.sigmas.items():
+        if group.startswith("corner_px."):
+            key, factor = f"corner_sigma_px.{group.split('.', 1)[1]}", 1.0
+        else:
+            key, factor = _NOISE_UNITS[group]
+        out[key] = {
+            "estimate": float(sigma * factor),
+            "given": float(noise.given[group] * factor),
+            "from_data": bool(noise.estimated[group]),
+            "redundancy": float(noise.redundancy[group]),
+        }
+    return out
+
+
 def _rig_cameras(cameras: list[dict], cam0_T_cams, estimated: bool) -> list[dict]:
-    """The cameras with the rig's cam0_T_camK as refined, when it was estimated (recordings.md)."""
+    """The cameras with the rig's cam0_T_camK as refined, when it was estimated (docs/frames.md#rigs)."""
     cams = [dict(c) for c in cameras]
     if estimated:
         for cam, T in zip(cams[1:], cam0_T_cams[1:], strict=True):
@@ -420,72 +484,56 @@ def _rig_cameras(cameras: list[dict], cam0_T_cams, estimated: bool) -> list[dict
     return cams
 
 
-def ros_static_transform(calibration: dict, parent_frame: str, child_frame: str) -> str:
-    """A ROS 2 launch file publishing the camera transform with tf2's static_transform_publisher."""
-    cfg = Configuration(calibration["configuration"])
-    x_key = UNKNOWNS[cfg][0]
-    pose = pose_to_dict(pose_from_dict(calibration[x_key], x_key))
-    (x, y, z), (qx, qy, qz, qw) = pose["translation_m"], pose["quat_xyzw"]
-    args = [
-        "--x", repr(x), "--y", repr(y), "--z", repr(z),
-        "--qx", repr(qx), "--qy", repr(qy), "--qz", repr(qz), "--qw", repr(qw),
-        "--frame-id", parent_frame, "--child-frame-id", child_frame,
-    ]  # fmt: skip
-    quoted = ", ".join(f'"{a}"' for a in args)
-    return (
-        f'"""Static transform {parent_frame} -> {child_frame} ({x_key}) from handeye.\n\n'
-        f"Same as: ros2 run tf2_ros static_transform_publisher {' '.join(args)}\n"
-        '"""\n\n'
-        "from launch import LaunchDescription\n"
-        "from launch_ros.actions import Node\n\n\n"
-        "def generate_launch_description():\n"
-        "    return LaunchDescription(\n"
-        "        [\n"
-        "            Node(\n"
-        '                package="tf2_ros",\n'
-        '                executable="static_transform_publisher",\n'
-        f'                name="handeye_{x_key.lower()}",\n'
-        f"                arguments=[{quoted}],\n"
-        "            )\n"
-        "        ]\n"
-        "    )\n"
-    )
+CONVENTION_FIXES = {
+    "length_units": "--length-unit mm",
+    "robot_inverted": "--robot-poses flange_T_base",
+    "camera_inverted": "--camera-poses-are target_T_cam",
+    "both_inverted": "--robot-poses flange_T_base --camera-poses-are target_T_cam",
+    "robot_or_camera_inverted": "--robot-poses flange_T_base or --camera-poses-are target_T_cam",
+}
 
 
-def summary(calibration: dict) -> str:
-    """A few lines for stderr: the result, what was assumed, how well it fits."""
-    cfg = Configuration(calibration["configuration"])
-    obs = calibration["observability"]
-    lines = [f"{cfg.value}, {obs['robot']}, solver {calibration['solver']}"]
-    if "axis_spread_deg" in obs and obs["dof"] == 4:
-        lines[0] += f" (rotation axis spread {obs['axis_spread_deg']:.2f} deg)"
-    for key in UNKNOWNS[cfg]:
-        T = pose_from_dict(calibration[key], key)
-        t_mm = ", ".join(f"{v:.2f}" for v in 1e3 * T[:3, 3])
-        rv = ", ".join(f"{v:.3f}" for v in np.rad2deg(rotvec_from_matrix(T[:3, :3])))
-        lines.append(f"{key}: t = [{t_mm}] mm, rotvec = [{rv}] deg")
-    vc = calibration.get("vertical_correction")
-    if vc and vc.get("applied"):
-        given = vc.get("given_by", vc.get("source"))
-        lines.append(
-            f"  unobservable height fixed by {given} = {1e3 * vc['value_m']:.2f} mm "
-            f"(1-sigma {1e3 * (vc.get('sigma_m') or 0.0):.2f} mm)"
-        )
-    for t in calibration["uncertainty"].get("transforms", []):
-        r = ", ".join(f"{v:.3f}" for v in t["rot_sigma_deg"])
-        s = ", ".join(f"{v:.2f}" for v in t["trans_sigma_mm"])
-        lines.append(f"  1-sigma {t['name']}: rot [{r}] deg, trans [{s}] mm")
-    d = calibration["diagnostics"]
-    rms = f"{d['loop_rot_rms_deg']:.3f} deg, {d['loop_trans_rms_mm']:.2f} mm"
-    lines.append(f"loop residual RMS: {rms} over {d['n_poses']} poses")
-    if "reproj_rms_px" in calibration:
-        n_cams = d.get("refinement", {}).get("cameras", 1)
-        lines.append(f"reprojection RMS: {calibration['reproj_rms_px']:.3f} px ({n_cams} camera(s), refined)")
-    ref = d.get("error_vs_reference")
-    for key in UNKNOWNS[cfg] if ref else ():
-        if key in ref:
-            e = ref[key]
-            lines.append(
-                f"error vs {ref['source']}: {key} {e['rot_deg']:.3f} deg, {e['trans_mm']:.2f} mm (z {e['z_mm']:+.2f} mm)"
+def check_conventions(doc: dict, source: str, dof: int | None = None) -> None:
+    """`filter`'s convention diagnosis, for a pose set that has not been through it (a pose-pair table).
+
+    Raises
+    ------
+    InputError
+        When another reading of the poses (inverted, mm for m) fits clearly better: the
+        mistake, the option that fixes it, and ``--no-convention-check``.
+    """
+    from handeye_cli.core.filter import diagnose_conventions
+
+    arrays = pose_arrays(doc, source)
+    if len(arrays.indices) < 3:
+        return  # too few for the diagnosis; the solver says what is missing
+    dof = dof if dof is not None else doc.get("dof")
+    diag = diagnose_conventions(arrays.base_T_flange, arrays.cam_T_target, arrays.configuration, dof=dof)
+    if diag.ok:
+        return
+    fixes = [CONVENTION_FIXES[m] for m in diag.mistakes if m in CONVENTION_FIXES]
+    hint = f"; pass {' and '.join(fixes)}" if fixes and "--" not in diag.verdict else ""
+    raise InputError(f"{source}: {diag.verdict}{hint} (or --no-convention-check to solve as given)")
+
+
+MAX_DISTANCE_M = 20.0
+
+
+def check_distances(calib: dict, source: str, max_distance_m: float | None = MAX_DISTANCE_M) -> None:
+    """Refuse a calibration whose camera or board lies beyond any real set-up (units or conventions).
+
+    Raises
+    ------
+    InputError
+        Naming the input, the transform, its distance and ``--max-distance-m``.
+    """
+    if not max_distance_m:
+        return
+    for key in UNKNOWNS[Configuration(calib["configuration"])]:
+        distance = float(np.linalg.norm(calib[key]["translation_m"]))
+        if distance > max_distance_m:
+            raise InputError(
+                f"{source}: the solution puts {key} {distance:.1f} m away, beyond --max-distance-m "
+                f"{max_distance_m:g}: the poses' length units or conventions look wrong (give "
+                "--max-distance-m to accept it)"
             )
-    return "\n".join(lines)

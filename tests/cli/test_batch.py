@@ -187,3 +187,12 @@ def test_a_list_file_names_the_sessions(archive, tmp_path):
     listing.write_text("missing.yaml\n")
     bad = run_cli(["batch", str(listing), "-o", str(tmp_path / "out2")])
     assert bad.exit_code == 2 and "sessions.txt:1: missing.yaml: no such file" in bad.stderr
+
+
+def test_results_inside_the_archive_or_over_it_are_refused(archive, tmp_path):
+    before = sorted(p.name for p in archive.iterdir())
+    for out in (archive / "results", archive):
+        result = run_cli(["batch", str(archive), "-o", str(out)])
+        assert result.exit_code == 2 and "Traceback" not in result.stderr
+        assert str(archive.name) in result.stderr
+    assert sorted(p.name for p in archive.iterdir()) == before

@@ -232,7 +232,10 @@ def test_plots_and_report_are_valid_and_byte_identical_on_a_rerun(tmp_path):
     for run in ("a", "b"):
         d = tmp_path / run
         d.mkdir()
-        report, _ = _evaluate(calib, poses, d / "report.yaml", "--cv", "kfold:4", "-q")
+        # with a solver comparison, whose wall times go to stderr only
+        report, _ = _evaluate(
+            calib, poses, d / "report.yaml", "--cv", "kfold:4", "--solvers", "kronecker", "-q"
+        )
         outputs[run] = {p.name: p.read_bytes() for p in sorted(d.iterdir())}
     names = ["report.md", "report.yaml", "report_convergence.png", "report_residuals.png", "report_scene.png"]
     assert sorted(outputs["a"]) == names
@@ -244,13 +247,13 @@ def test_plots_and_report_are_valid_and_byte_identical_on_a_rerun(tmp_path):
                 and data[12:16] == b"IHDR"
                 and data.endswith(b"IEND\xaeB`\x82")
             )
-        if name != "report.md":  # the Markdown shows timings; the artefact and the plots do not
-            assert outputs["b"][name] == data, name
+        assert outputs["b"][name] == data, name  # the Markdown too: it holds no wall times
     from matplotlib.image import imread
 
     assert imread(tmp_path / "a" / "report_scene.png").shape[:2] == (700, 800)
     md = outputs["a"]["report.md"].decode()
     assert "![residuals](report_residuals.png)" in md and "## Per pose" in md
+    assert "## Solver comparison" in md and "time" not in md and " ms" not in md
     assert report["convergence"]["rows"][-1]["n_poses"] == 12
     assert yaml.safe_load(outputs["a"]["report.yaml"])["provenance"]["inputs"].keys() == {
         "calib.yaml",

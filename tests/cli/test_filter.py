@@ -87,7 +87,7 @@ def test_injected_outliers_go_with_their_reason_and_solving_improves(
     assert errors["filtered"][1] < 2.5 and errors["filtered"][0] < 0.3, errors
 
 
-def _inverted_table(det_path, *, invert_robot: bool, scale_camera: float = 1.0) -> dict:
+def _inverted_table(det_path, *, invert_robot: bool, invert_camera: bool = False) -> dict:
     doc = read_artefact(det_path, "detections")
     pairs = []
     for f in doc["frames"]:
@@ -95,31 +95,39 @@ def _inverted_table(det_path, *, invert_robot: bool, scale_camera: float = 1.0) 
             continue
         P = pose_from_dict(f["base_T_flange"], "P")
         C = pose_from_dict(f["cam_T_target"], "C")
-        C[:3, 3] *= scale_camera
         pairs.append(
             {
                 "base_T_flange": pose_to_dict(se3.invert_T(P) if invert_robot else P),
-                "cam_T_target": pose_to_dict(C),
+                "cam_T_target": pose_to_dict(se3.invert_T(C) if invert_camera else C),
             }
         )
     return {"configuration": doc["configuration"], "pairs": pairs}
 
 
 @pytest.mark.parametrize(
-    ("invert_robot", "scale", "needle"),
-    [(True, 1.0, "robot poses look inverted"), (False, 1000.0, "millimetres given for metres")],
+    ("invert_robot", "invert_camera", "needle", "flag"),
+    [
+        (True, False, "robot poses look inverted", "--robot-poses flange_T_base"),
+        (False, True, "camera poses look inverted", "--camera-poses-are target_T_cam"),
+    ],
 )
-def test_wrong_conventions_stop_with_exit_2_naming_the_mistake(tmp_path, invert_robot, scale, needle):
+def test_wrong_conventions_stop_with_exit_2_naming_the_mistake(
+    tmp_path, invert_robot, invert_camera, needle, flag
+):
+    """The table reader reads millimetres from the lengths themselves; the inversions it cannot see."""
     det, _ = _detections(
         tmp_path, "eye_in_hand", "arm6", errors={"corner_noise_px": 0.3}, robot={"n_poses": 10}
     )
     table = tmp_path / "pairs.yaml"
-    table.write_text(yaml.safe_dump(_inverted_table(det, invert_robot=invert_robot, scale_camera=scale)))
+    table.write_text(
+        yaml.safe_dump(_inverted_table(det, invert_robot=invert_robot, invert_camera=invert_camera))
+    )
     out = tmp_path / "poses.yaml"
     result = run_cli(["filter", str(table), "-o", str(out)])
     assert result.exit_code == 2, result.stderr
     assert needle in result.stderr and "pairs.yaml" in result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1 and not out.exists()
+    errors = [line for line in result.stderr.splitlines() if line.startswith("handeye filter:")]
+    assert len(errors) == 1 and flag in errors[0] and "Traceback" not in result.stderr and not out.exists()
     # as given, the same table passes
     good = tmp_path / "good.yaml"
     good.write_text(yaml.safe_dump(_inverted_table(det, invert_robot=False)))
@@ -145,3 +153,79 @@ def test_degenerate_motion_exits_1_saying_what_to_add(tmp_path):
     result = run_cli(["filter", str(det), "-o", str(tmp_path / "poses.yaml"), "--no-ransac"])
     assert result.exit_code == 1
     assert "height" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def _rewrite_frames(det, tmp_path, change) -> object:
+    doc = read_artefact(det, "detections")
+    for f in doc["frames"]:
+        change(f)
+    out = tmp_path / "changed.yaml"
+    out.write_bytes(dump_yaml(doc))
+    return out
+
+
+def test_all_frames_dropped_as_moving_names_keep_moving(tmp_path):
+    det, _ = _detections(
+        tmp_path, "eye_in_hand", "arm6", errors={"corner_noise_px": 0.3}, robot={"n_poses": 8}
+    )
+    moving = _rewrite_frames(det, tmp_path, lambda f: f.update(moving=True))
+    result = run_cli(["filter", str(moving), "-o", str(tmp_path / "poses.yaml")])
+    assert result.exit_code == 1 and "Traceback" not in result.stderr
+    assert "only 0 usable frames" in result.stderr and "moving 8 frames" in result.stderr
+    assert "--keep-moving" in result.stderr and "changed.yaml" in result.stderr
+    assert (
+        run_cli(["filter", str(moving), "-o", str(tmp_path / "poses.yaml"), "--keep-moving", "-q"]).exit_code
+        == 0
+    )
+
+
+def test_frames_of_unknown_timing_are_never_dropped_as_moving(tmp_path):
+    """A recording without stamps: A1's detect writes ``timing: unknown`` and no moving flag."""
+    det, _ = _detections(
+        tmp_path, "eye_in_hand", "arm6", errors={"corner_noise_px": 0.3}, robot={"n_poses": 8}
+    )
+
+    def unknown(f):
+        f["timing"] = "unknown"
+        f["moving"] = True  # even a stale flag: without stamps nothing says the robot moved
+
+    out = tmp_path / "poses.yaml"
+    result = run_cli(["filter", str(_rewrite_frames(det, tmp_path, unknown)), "-o", str(out)])
+    assert result.exit_code == 0, result.stderr
+    doc = read_artefact(out, "poseset")
+    assert len(doc["frames"]) == 8 and not [d for d in doc["dropped"] if d["reason"] == "moving"]
+    assert doc["checks"]["timing"]["unknown_frames"] == 8 and "timing unknown for 8 frames" in result.stderr
+
+
+def test_default_tolerances_come_from_the_data_and_are_printed(tmp_path):
+    """0.3 px / 0.2 mm noise, no outliers: nothing dropped; each tolerance printed with its numbers."""
+    noise = {"corner_noise_px": 0.3, "robot_noise_mm": 0.2, "robot_noise_deg": 0.02}
+    det, _ = _detections(tmp_path, "eye_in_hand", "arm6", errors=noise, robot={"n_poses": 14})
+    out = tmp_path / "poses.yaml"
+    result = run_cli(["filter", str(det), "-o", str(out)])
+    assert result.exit_code == 0, result.stderr
+    doc = read_artefact(out, "poseset")
+    assert len(doc["frames"]) == 14 and doc["dropped"] == []
+    tols = doc["checks"]["tolerances"]
+    for name in ("angle_tol_deg", "pitch_tol_mm"):
+        assert tols[name]["source"] == "auto" and tols[name]["value"] > 0 and tols[name]["n"] == 91
+        assert f"tolerance --{name.replace('_', '-')}: {tols[name]['value']:.3g}" in result.stderr
+    reproj = tols["max_reproj_px"]["cam0"]
+    assert reproj["source"] == "auto" and reproj["median"] == pytest.approx(0.3, rel=0.5)
+    assert "auto: median" in result.stderr and "robust sigma" in result.stderr
+    # the numbers stay available
+    given = run_cli(
+        ["filter", str(det), "-o", str(out), "--angle-tol-deg", "0.7", "--max-reproj-px", "2", "-q"]
+    )
+    assert given.exit_code == 0
+    tols = read_artefact(out, "poseset")["checks"]["tolerances"]
+    assert tols["angle_tol_deg"] == {"value": 0.7, "source": "given", "words": "0.7 deg (given)"}
+    assert tols["pitch_tol_mm"]["source"] == "auto" and tols["max_reproj_px"]["cam0"]["value"] == 2.0
+
+
+@pytest.mark.parametrize("value", ["nan", "-1", "0", "inf", "lots"])
+def test_bad_tolerances_exit_2(tmp_path, value):
+    det, _ = _detections(tmp_path, "eye_in_hand", "arm6", robot={"n_poses": 6})
+    result = run_cli(["filter", str(det), "-o", str(tmp_path / "p.yaml"), "--pitch-tol-mm", value])
+    assert result.exit_code == 2 and "--pitch-tol-mm" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "p.yaml").exists()

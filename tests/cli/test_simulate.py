@@ -31,7 +31,7 @@ def e2h_scenario(tmp_path):
 def _detect_chessboard(img: np.ndarray, inner: tuple[int, int]) -> np.ndarray | None:
     import cv2
 
-    if img.dtype == np.uint16:  # IR: percentile stretch to 8 bit (recordings.md)
+    if img.dtype == np.uint16:  # IR: percentile stretch to 8 bit (docs/recordings.md#images)
         lo, hi = np.percentile(img, [1, 99])
         img = np.clip((img.astype(float) - lo) * 255.0 / (hi - lo), 0, 255).astype(np.uint8)
     found, corners = cv2.findChessboardCornersSB(img, inner, flags=cv2.CALIB_CB_ACCURACY)

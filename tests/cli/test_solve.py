@@ -215,3 +215,24 @@ def test_ros_export_and_config_round_trip(tmp_path):
     bad.write_text("no-such-option: 1\n")
     result = run_cli(["solve", str(poses), "-o", str(again), "--config", str(bad)])
     assert result.exit_code == 2 and "unknown option 'no-such-option'" in result.stderr
+
+
+def test_default_refinement_estimates_the_robot_noise_and_says_nothing_of_a_height(tmp_path):
+    """Robot 1 mm / 0.1 deg, 5x worse than the default prior: the calibration reports the estimate."""
+    noisy = {"corner_noise_px": 0.3, "robot_noise_mm": 1.0, "robot_noise_deg": 0.1}
+    poses, _ = _simulate_poseset(tmp_path, "eye_in_hand", "arm6", errors=noisy, robot={"n_poses": 12})
+    out = tmp_path / "calib.yaml"
+    result = run_cli(["solve", str(poses), "-o", str(out)])
+    assert result.exit_code == 0, result.stderr
+    calib = read_artefact(out, "calibration")  # schema-valid with the noise block
+    noise = calib["uncertainty"]["noise"]
+    assert noise["robot_sigma_mm"]["given"] == pytest.approx(0.2)
+    assert 0.5 < noise["robot_sigma_mm"]["estimate"] < 2.0 and noise["robot_sigma_mm"]["from_data"]
+    assert 0.2 < noise["corner_sigma_px.cam0"]["estimate"] < 0.4
+    assert "noise from the residuals: corners cam0 0." in result.stderr
+    assert "mm (given 0.2)" in result.stderr
+    assert "fixed by" not in result.stderr and "fixed by" not in out.read_text()
+    assert "vertical_correction" not in calib
+    fixed = tmp_path / "fixed.yaml"
+    assert run_cli(["solve", str(poses), "-o", str(fixed), "--fixed-noise", "-q"]).exit_code == 0
+    assert "noise" not in read_artefact(fixed, "calibration")["uncertainty"]

@@ -1,6 +1,6 @@
 """Synthetic hand-eye scenes for the solver tests (pure numpy, seeded rng passed in).
 
-Conventions of handeye-math.md section 2: eye-in-hand ``P_i X C_i = Y`` with
+Conventions of docs/frames.md#the-two-configurations: eye-in-hand ``P_i X C_i = Y`` with
 ``X = flange_T_cam``, ``Y = base_T_target``; eye-to-hand ``P_i Y = X C_i``
 with ``X = base_T_cam``, ``Y = flange_T_target``. Metres and radians.
 """

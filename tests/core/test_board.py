@@ -24,11 +24,17 @@ def texture_points(board: BoardSpec, texture_T: np.ndarray) -> np.ndarray:
     return (xy1 @ texture_T.T)[:, :2]
 
 
-def test_symmetric_chessboard_refused() -> None:
-    with pytest.raises(InputError, match=r"9x7 squares \(8x6 inner corners\) is symmetric under a half turn"):
-        BoardSpec(type="chessboard", squares_x=9, squares_y=7, square_mm=25)
-    with pytest.raises(InputError, match="or a charuco board"):
-        BoardSpec(type="chessboard", squares_x=8, squares_y=6, square_mm=25)
+def test_half_turn_symmetric_chessboards_accepted_square_ones_refused() -> None:
+    # 9x7 squares = 8x6 inner corners: a half turn maps the print onto itself, colours included;
+    # accepted, and the session decides the reading (test_symmetric_board.py)
+    for sx, sy in ((9, 7), (8, 6)):
+        board = BoardSpec(type="chessboard", squares_x=sx, squares_y=sy, square_mm=25)
+        assert board.half_turn_symmetric
+        perm = board.half_turn_permutation()
+        assert sorted(perm) == list(board.point_ids()) and perm[0] == len(perm) - 1
+    assert not BoardSpec(type="chessboard", squares_x=8, squares_y=7, square_mm=25).half_turn_symmetric
+    with pytest.raises(InputError, match="quarter turn"):
+        BoardSpec(type="chessboard", squares_x=7, squares_y=7, square_mm=25)
 
 
 def test_asymmetric_chessboard_accepted() -> None:

@@ -1,4 +1,4 @@
-"""Corner bundle refinement with robot corrections (handeye-math.md sections 4 and 9).
+"""Corner bundle refinement with robot corrections (docs/solvers.md#corner-bundle).
 
 Data come from the session simulator: reported robot poses at the image
 stamps, and board corners with Gaussian noise from ``observe_corners``
@@ -120,7 +120,7 @@ def linear_solutions(rec: Recording) -> dict[str, np.ndarray]:
                 constraints=rec.constraint,
             )
         except UnsolvableError:
-            continue  # 4-DOF: only kronecker applies (handeye-math.md section 4)
+            continue  # 4-DOF: only kronecker applies (docs/four-dof.md)
         out[solver] = r.X
     return out
 
@@ -147,6 +147,7 @@ def test_noise_free_recovers_the_truth_from_a_perturbed_start(case):
         assert r.dof == 6 and r.unobservable is None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [*CASES])
 def test_accuracy_and_honest_covariance_over_50_seeds(case):
     """50 seeds, 0.3 px corners, robot 0.2 mm / 0.02 deg, height known to 1 mm on 4-DOF.

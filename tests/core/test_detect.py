@@ -174,7 +174,7 @@ def test_tilted_board_pose_matches_truth(name: str, camera: CameraModel, texture
 @pytest.mark.parametrize("name", list(BOARDS))
 def test_yaw_sweep_gives_one_consistent_target_frame(name: str, textures: dict) -> None:
     # A yawing 4-DOF robot turns the board in the image plane; the chessboard's corner order is
-    # where detectors flip (recordings.md). Every step must give the true pose, never a turned one.
+    # where detectors flip (docs/boards.md). Every step must give the true pose, never a turned one.
     board = BOARDS[name]
     rng = np.random.default_rng(3)
     errors = []
@@ -265,7 +265,7 @@ def test_misread_grid_falls_back_to_the_next_detector(textures: dict) -> None:
     image = render_view(
         PINHOLE, MISREAD_VIEW, CHESSBOARD, *textures["chessboard"], rng=np.random.default_rng(1)
     )
-    first = next(detect._find_chessboard(image, CHESSBOARD))
+    first = next(detect._find_chessboard(image, CHESSBOARD)).corners_px
     truth = projected(PINHOLE, MISREAD_VIEW, CHESSBOARD)
     if np.abs(first - truth[::-1]).max() > 2 and np.abs(first - truth).max() > 2:  # misread, as in 5.1
         assert detect._reindex_grid(image, first, CHESSBOARD, PINHOLE)[1] == "board_size_mismatch"
@@ -410,3 +410,21 @@ def test_stereo_needs_common_points() -> None:
 def test_importing_detect_does_not_load_opencv() -> None:
     code = "import sys, handeye_cli.core.detect; assert 'cv2' not in sys.modules, 'cv2 imported'"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_board_not_found_says_what_was_found_instead(textures: dict) -> None:
+    # issue 10, item 7: a wrong board size names the board that is there
+    from handeye_cli.core.board_search import describe_found
+
+    cam_T_target = look_at_board(CHESSBOARD, Rz(0.3) @ Rx(0.3), [0.0, 0.0, 0.5])
+    image = render_view(
+        PINHOLE, cam_T_target, CHESSBOARD, *textures["chessboard"], rng=np.random.default_rng(9)
+    )
+    wrong = BoardSpec(type="chessboard", squares_x=9, squares_y=7, square_mm=25)
+    assert detect_board(image, wrong, PINHOLE).reason == "board_not_found"
+    message = describe_found([image], wrong)
+    assert (
+        message
+        == "a 7x6-corner chessboard (8x7 squares) in 1 of 1 images tried; the spec says 8x6 corners (9x7 squares)"
+    )
+    assert describe_found([np.full((480, 640), 128, np.uint8)], wrong) is None

@@ -101,7 +101,7 @@ def test_transform_error_splits_tilt_yaw_horizontal_and_vertical(rng):
     )
     assert e["trans_vertical_mm"] == pytest.approx(-2.0) and e["trans_horizontal_mm"] == pytest.approx(0.0)
     assert set(ev.transform_error(tilted, T0)) == {"rot_deg", "trans_mm"}
-    # a tiny rotation is not floored by an arccos of the trace (handeye-math.md section 8)
+    # a tiny rotation is not floored by an arccos of the trace (docs/errors.md#rotation-error)
     tiny = se3.make_T(se3.matrix_from_rotvec([1e-9, 0.0, 0.0]) @ T0[:3, :3], T0[:3, 3])
     assert ev.transform_error(tiny, T0)["rot_deg"] == pytest.approx(np.rad2deg(1e-9), rel=1e-6)
 

@@ -1,4 +1,4 @@
-"""Frame filtering maths: invariants, RANSAC, solvability, best subset, conventions (handeye-math.md 3-6)."""
+"""Frame filtering maths: invariants, RANSAC, solvability, best subset, conventions (docs/invariants-and-conventions.md)."""
 
 from __future__ import annotations
 
@@ -458,5 +458,9 @@ def test_other_unit_mismatch_is_named(rng):
 def test_units_need_a_change_of_height_on_4dof(rng):
     sc = make_scene(rng, E2H, n=12, dof=4)
     P = robot_poses_4dof(rng, 12, height_range_m=0.0)
-    d = diagnose_conventions(P, _in_mm(_camera_poses(sc, P, rng, 0.0, 0.0)), E2H)
+    C = _camera_poses(sc, P, rng, 0.0, 0.0)
+    d = diagnose_conventions(P, C, E2H)
     assert d.pitch_ratio is None and d.unit_note.startswith("units not checked")
+    # without pitches the lengths still give millimetres away: a camera 1.2 km from the board
+    d = diagnose_conventions(P, _in_mm(C), E2H)
+    assert d.pitch_ratio is None and d.mistakes[0] == "camera_in_mm" and "median lengths" in d.unit_note

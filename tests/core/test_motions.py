@@ -1,4 +1,4 @@
-"""Relative motions, robot-world form, axis spread and screw invariants (handeye-math.md 2, 4, 5)."""
+"""Relative motions, robot-world form, axis spread and screw invariants (docs/frames.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Pose planning: spread, visible, solvable, and an honest predicted error (handeye-math.md 4, 6, 9).
+"""Pose planning: spread, visible, solvable, and an honest predicted error (docs/solvers.md#planning).
 
 Scenarios are the small test ones (640x480 and 320x240 rig); the noise of
 the simulated checks is the planner's own expected noise, so the prediction

@@ -1,8 +1,9 @@
-"""Solvers on real recordings from public projects (../shared/real-data), read through the table reader.
+"""Solvers on real recordings from public projects (../shared/real-data), read from their own files.
 
-Published results are the projects' own; where a recording is too noisy for
-its published value to be a tight oracle, OpenCV's solver on the same pairs
-is the oracle and the published value only a sanity bound.
+Each set is read as its tool wrote it, by :func:`handeye_cli.io.posepairs.read_poses`
+(no conversion in test code). Published results are the projects' own; where a
+recording is too noisy for its published value to be a tight oracle, OpenCV's
+solver on the same pairs is the oracle and the published value only a sanity bound.
 """
 
 from __future__ import annotations
@@ -13,15 +14,15 @@ import pytest
 from handeye_cli.core import se3
 from handeye_cli.core.solve import solve
 from handeye_cli.core.solve.opencv import opencv_hand_eye
-from handeye_cli.io.posepairs import poseset_from_table
-from handeye_cli.model import pose_from_dict
+from handeye_cli.io.posepairs import PairOptions, read_poses
 from handeye_cli.stages.solve import pose_arrays
 from tests import real_data
 
 
-def _arrays(table: dict, name: str):
-    doc = poseset_from_table(table, source=name, provenance={})
-    return pose_arrays(doc, name), doc.get("reference", {})
+def _read(name: str, file: str, **options):
+    folder = real_data.require(name)
+    doc = read_poses(folder / file, provenance={}, options=PairOptions(**options))
+    return pose_arrays(doc, name)
 
 
 def _err(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
@@ -32,9 +33,11 @@ def _err(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
 
 @pytest.mark.parametrize("solver", ["kronecker", "park", "daniilidis", "shah", "sylvester"])
 def test_moveit_eye_to_hand_matches_the_published_camera_pose(solver):
-    a, ref = _arrays(real_data.moveit_e2h(), "moveit")
+    a = _read("moveit-calibration-e2h-poses", "pose_samples.json")
     r = solve(a.base_T_flange, a.cam_T_target, a.configuration, solver=solver)
-    rot, trans = _err(r.X, pose_from_dict(ref["base_T_cam"], "reference"))
+    # published by moveit_calibration's unit test (handeye_solver_test.cpp)
+    R = np.array([[0.3052, 0.7659, -0.5660], [0.9523, -0.2406, 0.1880], [0.0078, -0.5963, -0.8027]])
+    rot, trans = _err(r.X, se3.make_T(se3.project_to_SO3(R), [0.659, -0.249, 0.830]))
     # the published rotation is printed as Euler angles to 3 decimals (0.06 deg each) and the unit test
     # accepts 1 % (Eigen isApprox); measured: 0.32 deg and 0.9-1.2 mm for every solver
     assert rot < 0.5 and trans < 2.0
@@ -47,22 +50,32 @@ def test_camodocal_eye_to_hand_agrees_with_opencv_park_on_noisy_pairs():
     Measured: kronecker is 1 mm and 0.1 deg from OpenCV Park, 26 mm and 8 deg from the published
     flange_T_target (OpenCV Park: 26 mm, 7.8 deg), with a loop RMS of 4.0 deg and 6.7 mm.
     """
-    a, ref = _arrays(real_data.camodocal_e2h(), "camodocal")
+    a = _read("camodocal-jhu-artag", "TransformPairsInput.yml")
+    folder = real_data.require("camodocal-jhu-artag")
+    ref = real_data._opencv_matrices(folder / "CalibratedTransform.yml")["ArmTipToMarkerTagTransform"]
     r = solve(a.base_T_flange, a.cam_T_target, a.configuration, solver="kronecker")
     X_cv = opencv_hand_eye(a.base_T_flange, a.cam_T_target, a.configuration, "park")
     rot, trans = _err(r.X, X_cv)
     assert rot < 0.5 and trans < 5.0
-    rot_ref, trans_ref = _err(r.Y, pose_from_dict(ref["flange_T_target"], "reference"))
+    rot_ref, trans_ref = _err(r.Y, se3.make_T(se3.project_to_SO3(ref[:3, :3]), ref[:3, 3]))
     assert rot_ref < 10.0 and trans_ref < 40.0
 
 
 def test_ethz_eye_in_hand_time_aligned_streams():
-    """113 pairs formed by nearest stamp (< 11 ms) from 50 Hz robot and 30 Hz camera streams.
+    """113 pairs: every 15th camera pose (30 Hz) with the robot stream (50 Hz) SLERP-interpolated at its stamp.
 
     No published result: OpenCV Park on the same pairs is the oracle. Measured: kronecker within
     0.9 mm and 0.05 deg of it, base_T_target constant to a loop RMS of 4.5 mm.
     """
-    a, _ = _arrays(real_data.ethz_eih(), "ethz")
+    a = _read(
+        "ethz-asl-robot-arm-sr300",
+        "robot_arm_complete_bag_color_and_ir_base_link_sr300_hinge.csv",
+        camera_poses=real_data.REAL_DATA
+        / "ethz-asl-robot-arm-sr300"
+        / "robot_arm_complete_bag_color_and_ir_target_ir.csv",
+        camera_poses_are="target_T_cam",
+        every=15,
+    )
     assert len(a.indices) > 100
     r = solve(a.base_T_flange, a.cam_T_target, a.configuration, solver="kronecker")
     rot, trans = _err(r.X, opencv_hand_eye(a.base_T_flange, a.cam_T_target, a.configuration, "park"))

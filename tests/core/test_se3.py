@@ -72,7 +72,7 @@ def test_rotvec_round_trip_and_angle(v):
 
 
 def test_small_angles_are_not_floored():
-    # an arccos of the trace floors near 4e-8 rad (handeye-math.md section 8)
+    # an arccos of the trace floors near 4e-8 rad (docs/errors.md#rotation-error)
     for angle in (1e-12, 1e-9, 3e-8):
         R = se3.matrix_from_rotvec(np.array([0.0, angle, 0.0]))
         assert se3.rotation_angle(R) == pytest.approx(angle, rel=1e-6)

@@ -58,7 +58,7 @@ def test_parallel_robot_rotates_about_base_z_only(flange_z):
     radius = np.linalg.norm(t[:, :2] - rb.cylinder_center_m[:2], axis=1)
     assert radius.max() <= rb.cylinder_radius_m + 1e-12
     assert np.abs(t[:, 2] - rb.cylinder_center_m[2]).max() <= rb.cylinder_height_m / 2 + 1e-12
-    assert np.ptp(t[:, 2]) > 0.01  # heights vary: needed for observability (handeye-math.md section 4)
+    assert np.ptp(t[:, 2]) > 0.01  # heights vary: needed for observability (docs/four-dof.md)
 
 
 def test_same_seed_same_session_and_another_seed_differs():

@@ -1,4 +1,4 @@
-"""Kronecker solver with unit scaling (handeye-math.md section 3)."""
+"""Kronecker solver with unit scaling (docs/solvers.md#unit-scaling)."""
 
 from __future__ import annotations
 

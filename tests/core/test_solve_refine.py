@@ -1,4 +1,4 @@
-"""Nonlinear refinement with robot priors and its covariance (handeye-math.md section 9)."""
+"""Nonlinear refinement with robot priors and its covariance (docs/solvers.md#covariance-and-nees)."""
 
 from __future__ import annotations
 

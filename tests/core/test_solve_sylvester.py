@@ -1,4 +1,4 @@
-"""The second paper's constrained Sylvester solve (handeye-math.md section 7)."""
+"""The second paper's constrained Sylvester solve (docs/solvers.md#sylvester-solver)."""
 
 from __future__ import annotations
 

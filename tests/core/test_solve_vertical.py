@@ -1,4 +1,4 @@
-"""4-DOF robots: detection, rank-11 solve, vertical correction, plate-flat tilt (handeye-math.md 4)."""
+"""4-DOF robots: detection, rank-11 solve, vertical correction, plate-flat tilt (docs/four-dof.md)."""
 
 from __future__ import annotations
 
@@ -207,7 +207,7 @@ def test_common_axis_not_vertical_refused(rng):
 def test_opencv_is_wrong_on_4dof_data(rng, configuration, flange_down):
     """What OpenCV 5.1 returns on the same noise-free 4-DOF data, next to our exact answer.
 
-    Measured over seeds 0-2 (handeye-math.md section 4 says the same): Tsai and
+    Measured over seeds 0-2 (docs/four-dof.md lists them): Tsai and
     Horaud rotate X by 11 to 175 deg; Park returns NaN with flange z up (and
     a rotation 53 deg off with flange z down); Andreff gets R_X right but
     returns t_z = 0 (the minimum-norm point of the null space); Daniilidis

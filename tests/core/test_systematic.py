@@ -1,4 +1,4 @@
-"""Systematic robot error models: undoing, observability, compensation (handeye-math.md section 9)."""
+"""Systematic robot error models: undoing, observability, compensation (docs/solvers.md#systematic-robot-models)."""
 
 from __future__ import annotations
 
@@ -123,7 +123,7 @@ def test_yaw_scale_is_estimated_on_4dof():
     """1 % yaw scale injected (reported yaw = 1.01 true yaw), eye-to-hand 4-DOF, 4 seeds.
 
     Judged on the horizontal translation of X, the part motion observes (the
-    height comes from the 1 mm constraint; handeye-math.md section 8).
+    height comes from the 1 mm constraint; docs/errors.md#translation-error).
     Measured: 5.19 mm uncompensated, 0.52 mm compensated; s_yaw estimated as
     0.0095, 0.0101, 0.0100, 0.0109 with sigma 0.0007; with the model the X and
     Y estimates equal those of the same session without the injected scale.

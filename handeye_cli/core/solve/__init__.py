@@ -1,4 +1,4 @@
-"""``handeye solve``: one entry point over every solver (handeye-math.md sections 2 to 7).
+"""``handeye solve``: one entry point over every solver (docs/solvers.md).
 
 :func:`solve` checks the poses, decides whether the robot is 6-DOF or
 4-DOF (all rotations about base z, section 4), runs the chosen solver and
@@ -120,7 +120,7 @@ def loop_residuals(
     cam_T_target: np.ndarray,
     configuration: Configuration,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-pose closure error of the chain (handeye-math.md section 8).
+    """Per-pose closure error of the chain (docs/errors.md#loop-residual).
 
     Eye-to-hand ``inv(P_i Y) X C_i``; eye-in-hand ``inv(Y) P_i X C_i``; the
     identity for a perfect calibration.
@@ -228,7 +228,7 @@ def solve(
     dof: int | None = None,
     pairs: str = "all",
 ) -> HandEyeResult:
-    """Solve hand-eye calibration for X and Y (handeye-math.md sections 2 to 7).
+    """Solve hand-eye calibration for X and Y (docs/solvers.md).
 
     Parameters
     ----------
@@ -249,7 +249,9 @@ def solve(
         about one vertical axis (spread below ``PARALLEL_SPREAD_DEG``).
     pairs : {"all", "consecutive", "star"}
         Motion pairs for the ``A X = X B`` solvers (robot-world solvers use
-        absolute poses).
+        absolute poses). ``all`` on more than ``ALL_PAIRS_MAX_FRAMES`` poses forms a
+        bounded, well-conditioned set of pairs instead (a few per pose, chosen as
+        ``filter`` chooses them), so memory and time stay linear in N.
 
     Returns
     -------
@@ -275,6 +277,14 @@ def solve(
     P, C = _check_poses(base_T_flange, cam_T_target)
     spread = rotation_axis_spread(P)
     dof_used = _decide_dof(spread, dof, P.shape[0])
+    pairs_label = pairs
+    if pairs == "all":
+        from handeye_cli.core.filter.pairs import ALL_PAIRS_MAX_FRAMES, motion_pairs
+
+        n = P.shape[0]
+        if n > ALL_PAIRS_MAX_FRAMES:  # n (n - 1) / 2 motions would not fit: 5e9 at 100,000 poses
+            pairs = motion_pairs(P, configuration)
+            pairs_label = f"bounded ({len(pairs)} of {n * (n - 1) // 2} pairs)"
     vertical_note: dict | None = None
     if dof_used == 4:
         if solver != "kronecker":
@@ -306,7 +316,7 @@ def solve(
     diagnostics.update(
         {
             "n_poses": int(P.shape[0]),
-            "pairs": pairs if solver not in _ROBOT_WORLD_SOLVERS else "absolute",
+            "pairs": pairs_label if solver not in _ROBOT_WORLD_SOLVERS else "absolute",
             "axis_spread_deg": spread.spread_deg,
             "common_axis_in_base": spread.axis_in_base,
             "axis_tilt_deg": spread.axis_tilt_deg,

@@ -1,6 +1,6 @@
 """Refinement on the reprojection error of the board corners, with motion-error compensation.
 
-handeye-math.md section 9: the maximum-likelihood estimate when both the
+docs/solvers.md#corner-bundle: the maximum-likelihood estimate when both the
 corners and the robot are noisy. Unknowns, all as small corrections around a
 start (left perturbations ``R = exp(dr) R0``, ``t = t0 + dt``, the convention
 of :mod:`handeye_cli.core.solve.refine`):
@@ -24,6 +24,12 @@ Residuals, each whitened by its 1-sigma:
   term that fixes the height of X that motion cannot see, so the covariance
   carries that sigma in that direction.
 
+With ``estimate_noise`` the corner sigma of each camera and the robot's
+rotation and translation sigmas are estimated from the residuals by
+variance-component estimation (:mod:`handeye_cli.core.solve.variance`):
+the stated robot accuracy is then only a start, so that the covariance is
+right when the robot is worse (or better) than stated.
+
 A robust loss (scipy's ``rho`` with ``f_scale`` in sigmas) acts on every
 whitened residual through ``r -> f sign(r) sqrt(rho((r / f)^2))``, whose
 half sum of squares is the robust cost. The Jacobian is by finite
@@ -46,28 +52,46 @@ from handeye_cli.core import se3
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.motions import rotation_axis_spread
 from handeye_cli.core.solve import PARALLEL_SPREAD_DEG, solve
-from handeye_cli.core.solve.refine import LOSSES, _perturb
+from handeye_cli.core.solve.bundle_problem import (
+    SINGULAR_RTOL,
+    STEP_SCALE_M,
+    Problem,
+    inverse_normal,
+    minimise,
+    pnp_starts,
+)
+from handeye_cli.core.solve.bundle_views import (
+    HEIGHT_FOR,
+    MIN_CORNER_SIGMA_PX,
+    MIN_CORNERS,
+    Views,
+    read_views,
+    start_rig,
+    unobservable_words,
+)
+from handeye_cli.core.solve.refine import LOSSES
 from handeye_cli.core.solve.systematic import SystematicAnalysis, analyse_systematic, systematic_model
-from handeye_cli.core.solve.vertical import VerticalConstraint, unobservable_direction
+from handeye_cli.core.solve.variance import (
+    ComponentEstimate,
+    estimate_components,
+    robust_cost,
+    single_thread_blas,
+)
+from handeye_cli.core.solve.vertical import VerticalConstraint
 from handeye_cli.errors import InputError, UnsolvableError
 from handeye_cli.model import Configuration
 
-#: Fewest corners in one view: what PnP needs for the start and the corner sigma.
-MIN_CORNERS = 4
-#: ``J^T J`` whose smallest eigenvalue is below this fraction of the largest is singular.
-SINGULAR_RTOL = 1e-14
-#: Change of a parameter that moves a corner by about the same amount: 1 mm (and 1 mm at the board's
-#: distance for rotations). Sets ``x_scale``, so that a trust-region step is balanced across units.
-STEP_SCALE_M = 1e-3
+__all__ = [
+    "MIN_CORNERS",
+    "MIN_CORNER_SIGMA_PX",
+    "SINGULAR_RTOL",
+    "STEP_SCALE_M",
+    "BundleResult",
+    "bundle_adjust",
+]
 
-_HEIGHT_FOR = {
-    Configuration.eye_to_hand: ("target_height_m",),
-    Configuration.eye_in_hand: ("target_z_in_base_m", "camera_z_on_flange_m"),
-}
-
-
-#: Smallest corner sigma taken from the data, px (a thousandth of a pixel: far below any detector).
-MIN_CORNER_SIGMA_PX = 1e-3
+#: Smallest robot sigma taken from the data, as a fraction of the stated one (noise-free robots).
+MIN_ROBOT_SIGMA_FRACTION = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,6 +142,13 @@ class BundleResult:
     systematic_values, systematic_sigmas : ndarray, shape (n_params,)
         Refined model parameters and their 1-sigma (unitless); 0 and NaN for
         unobservable ones.
+    robot_sigma_deg, robot_sigma_mm : float
+        The robot's 1-sigma as used (estimated with ``estimate_noise``).
+    corner_sigma_px_per_camera : tuple of float
+        The corner 1-sigma per camera as used, px.
+    noise : ComponentEstimate or None
+        The variance-component estimate (given, estimated, redundancy per
+        group) with ``estimate_noise``, else None.
     diagnostics : dict
         ``nfev``, ``status``, ``message``, ``chi2_per_dof``, ``loss``,
         ``f_scale``, ``reproj_rms_px_start``, ``n_corners``, ``n_parameters``,
@@ -150,147 +181,64 @@ class BundleResult:
     systematic_values: np.ndarray
     systematic_sigmas: np.ndarray
     diagnostics: dict = field(default_factory=dict)
+    robot_sigma_deg: float = float("nan")
+    robot_sigma_mm: float = float("nan")
+    corner_sigma_px_per_camera: tuple = ()
+    noise: ComponentEstimate | None = None
 
 
-@dataclass(frozen=True, eq=False)
-class _Views:
-    """The corners of one camera, flattened over frames."""
-
-    frame: np.ndarray  # (Nk,) int, frame index of each corner
-    points: np.ndarray  # (Nk, 3) board points in the target frame, m
-    uv: np.ndarray  # (Nk, 2) detected corners, px
-
-
-def _rho(z: np.ndarray, loss: str) -> np.ndarray:
-    """Robust loss ``rho(z)`` of ``z = (r / f_scale)^2``, scipy's definitions."""
-    if loss == "linear":
-        return z
-    if loss == "soft_l1":
-        return 2.0 * (np.sqrt(1.0 + z) - 1.0)
-    if loss == "huber":
-        return np.where(z <= 1.0, z, 2.0 * np.sqrt(z) - 1.0)
-    return np.log1p(z)
+def _check_arguments(loss, robot_sigma_mm, robot_sigma_deg, corner_sigma_px, f_scale) -> None:
+    if loss not in LOSSES:
+        raise InputError(f"loss: expected one of {', '.join(LOSSES)}, got {loss!r}")
+    given_sigmas = {"robot_sigma_mm": robot_sigma_mm, "robot_sigma_deg": robot_sigma_deg, "f_scale": f_scale}
+    if corner_sigma_px is not None:
+        given_sigmas["corner_sigma_px"] = corner_sigma_px
+    for name, value in given_sigmas.items():
+        if not (np.isfinite(value) and value > 0):
+            raise InputError(f"{name}: expected a positive number, got {value}")
 
 
-def _robust(r: np.ndarray, loss: str, f_scale: float) -> np.ndarray:
-    """``f sign(r) sqrt(rho((r / f)^2))``: residuals whose half sum of squares is the robust cost."""
-    if loss == "linear":
-        return r
-    return f_scale * np.sign(r) * np.sqrt(_rho((r / f_scale) ** 2, loss))
+def _rig_start(pnp, n_cam, cam0_T_cams, estimate_rig) -> tuple[np.ndarray, ...]:
+    if cam0_T_cams is None:
+        if n_cam > 1 and not estimate_rig:
+            raise InputError("cam0_T_cams: a rig needs each camera's pose in cam0, or estimate_rig=True")
+        return start_rig(pnp, n_cam) if n_cam > 1 else (np.eye(4),)
+    if len(cam0_T_cams) != n_cam:
+        raise InputError(f"cam0_T_cams: expected one per camera ({n_cam}), got {len(cam0_T_cams)}")
+    rig0 = tuple(se3.check_se3(T, f"cam0_T_cams[{k}]") for k, T in enumerate(cam0_T_cams))
+    if not np.allclose(rig0[0], np.eye(4), atol=1e-12):
+        raise InputError("cam0_T_cams[0]: cam0 in cam0 must be the identity")
+    return rig0
 
 
-def _cost(r: np.ndarray, loss: str, f_scale: float) -> float:
-    """``0.5 f_scale^2 sum rho((r / f_scale)^2)``, the cost scipy reports."""
-    return float(0.5 * f_scale**2 * np.sum(_rho((r / f_scale) ** 2, loss)))
-
-
-def _board_pose(camera: CameraModel, points: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """PnP ``camK_T_target`` (4, 4) on the undistorted rays (any distortion model), metres."""
-    import cv2
-
-    rays = camera.pixel_rays(uv[:, 0], uv[:, 1])[:, :2]
-    good = np.all(np.isfinite(rays), axis=1)
-    planar = np.allclose(points[:, 2], 0.0)
-    K, dist = np.eye(3), np.zeros(5)
-    obj, img = points[good].astype(np.float64), rays[good].astype(np.float64)
-    ok, rvec, tvec = cv2.solvePnP(
-        obj, img, K, dist, flags=cv2.SOLVEPNP_IPPE if planar else cv2.SOLVEPNP_ITERATIVE
-    )
-    if not ok:
-        raise UnsolvableError("solvePnP failed on a view")
-    rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, dist, rvec, tvec)
-    return se3.make_T(se3.matrix_from_rotvec(rvec.ravel()), tvec.ravel())
-
-
-def _chain(X: np.ndarray, Y: np.ndarray, P: np.ndarray, configuration: Configuration) -> np.ndarray:
-    """``cam0_T_target`` per pose from the chain (handeye-math.md section 2)."""
-    if configuration is Configuration.eye_to_hand:
-        return se3.invert_T(X) @ P @ Y  # P Y = X C
-    return se3.invert_T(X) @ se3.invert_T(P) @ Y  # P X C = Y
-
-
-def _read_views(
-    observations: Sequence[Sequence[Mapping[str, np.ndarray] | None]],
-    n_frames: int,
-    cameras: Sequence[CameraModel],
-    object_points: np.ndarray,
-) -> list[list[tuple[np.ndarray, np.ndarray] | None]]:
-    """Checked ``(points (n, 3) m, uv (n, 2) px)`` per frame and camera, or None."""
-    if len(observations) != n_frames:
-        raise InputError(
-            f"observations: expected one entry per robot pose ({n_frames}), got {len(observations)}"
-        )
-    out = []
-    for i, per_camera in enumerate(observations):
-        if len(per_camera) != len(cameras):
+def _check_dof(dof, P_seen, configuration, constraint):
+    if dof is None:
+        dof = 4 if rotation_axis_spread(P_seen).spread_deg < PARALLEL_SPREAD_DEG else 6
+    if dof not in (4, 6):
+        raise InputError(f"dof: expected 4 or 6, got {dof!r}")
+    if dof == 4:
+        constraint = constraint or VerticalConstraint()
+        given = constraint.given()
+        if not given or given[0] not in HEIGHT_FOR[configuration] or not constraint.sigma_m:
             raise InputError(
-                f"observations[{i}]: expected one entry per camera ({len(cameras)}), got {len(per_camera)}"
+                f"4-DOF bundle ({configuration.value}) needs {' or '.join(HEIGHT_FOR[configuration])} "
+                "and its sigma_m: the height is unobservable from motion (docs/four-dof.md)"
             )
-        row: list[tuple[np.ndarray, np.ndarray] | None] = []
-        for k, obs in enumerate(per_camera):
-            where = f"observations[{i}][{k}] ({cameras[k].camera_id})"
-            if obs is None:
-                row.append(None)
-                continue
-            uv = np.asarray(obs["corners_px"], dtype=float)
-            ids = np.asarray(obs["point_ids"])
-            if uv.ndim != 2 or uv.shape[1] != 2 or ids.shape != (uv.shape[0],):
-                raise InputError(
-                    f"{where}: expected corners_px (n, 2) and point_ids (n,), got {uv.shape} and {ids.shape}"
-                )
-            if not np.issubdtype(ids.dtype, np.integer) or ids.min(initial=0) < 0:
-                raise InputError(f"{where}: point_ids must be non-negative integers")
-            if ids.max(initial=-1) >= len(object_points):
-                raise InputError(
-                    f"{where}: point id {int(ids.max())} beyond the board's {len(object_points)} points"
-                )
-            if not np.all(np.isfinite(uv)):
-                raise InputError(f"{where}: corners_px has non-finite values")
-            if uv.shape[0] < MIN_CORNERS:
-                raise InputError(
-                    f"{where}: {uv.shape[0]} corners, need at least {MIN_CORNERS}; drop the view"
-                )
-            row.append((object_points[ids], uv))
-        out.append(row)
-    return out
+    return dof, constraint
 
 
-def _start_rig(poses: list[list[np.ndarray | None]], n_cameras: int) -> tuple[np.ndarray, ...]:
-    """``cam0_T_camK`` averaged over the frames where cam0 and camK both see the board."""
-    rig = [np.eye(4)]
-    for k in range(1, n_cameras):
-        both = [p[0] @ se3.invert_T(p[k]) for p in poses if p[0] is not None and p[k] is not None]
-        if not both:
-            raise InputError(f"estimate_rig: cam0 and cam{k} never see the board together; give cam0_T_cams")
-        T = np.stack(both)
-        rig.append(se3.make_T(se3.average_rotations(T[:, :3, :3]), T[:, :3, 3].mean(axis=0)))
-    return tuple(rig)
-
-
-def _height_residual(X: np.ndarray, Y: np.ndarray, R_P0: np.ndarray, constraint: VerticalConstraint) -> float:
-    """Predicted minus given height, metres (handeye-math.md section 4)."""
-    if constraint.target_height_m is not None:
-        return float(R_P0[2] @ Y[:3, 3] - constraint.target_height_m)  # (R_P Y.t)_z, any pose
-    if constraint.target_z_in_base_m is not None:
-        return float(Y[2, 3] - constraint.target_z_in_base_m)
-    return float(X[2, 3] - constraint.camera_z_on_flange_m)
-
-
-def _unobservable_words(P: np.ndarray, configuration: Configuration, constraint: VerticalConstraint) -> str:
-    u = unobservable_direction(P, configuration)
-    source = constraint.given()[0]
-    value_mm = 1e3 * float(getattr(constraint, source))
-    fix = f"fixed by {source} = {value_mm:.2f} mm +/- {1e3 * constraint.sigma_m:.2f} mm"
-    if configuration is Configuration.eye_to_hand:
-        return (
-            "the height of base_T_cam (t along base z) together with the board's height above the TCP: "
-            f"unobservable from motion on a 4-DOF robot (handeye-math.md section 4); {fix}"
+def _flatten_views(views, n, n_cam) -> list[Views]:
+    data = []
+    for k in range(n_cam):
+        rows = [(i, v) for i in range(n) if (v := views[i][k]) is not None]
+        data.append(
+            Views(
+                frame=np.concatenate([np.full(len(v[1]), i) for i, v in rows]) if rows else np.zeros(0, int),
+                points=np.concatenate([v[0] for _, v in rows]) if rows else np.zeros((0, 3)),
+                uv=np.concatenate([v[1] for _, v in rows]) if rows else np.zeros((0, 2)),
+            )
         )
-    return (
-        f"t of flange_T_cam along base z seen from the flange ({u[0]:+.3f}, {u[1]:+.3f}, {u[2]:+.3f}) "
-        "together with the board's z in base: unobservable from motion on a 4-DOF robot "
-        f"(handeye-math.md section 4); {fix}"
-    )
+    return data
 
 
 def bundle_adjust(
@@ -312,8 +260,9 @@ def bundle_adjust(
     systematic: str = "none",
     loss: str = "linear",
     f_scale: float = 3.0,
+    estimate_noise: bool = False,
 ) -> BundleResult:
-    """Refine X and Y on the corners' reprojection error with robot priors (handeye-math.md section 9).
+    """Refine X and Y on the corners' reprojection error with robot priors (docs/solvers.md#corner-bundle).
 
     Parameters
     ----------
@@ -333,7 +282,8 @@ def bundle_adjust(
         ``eye_in_hand`` or ``eye_to_hand``.
     robot_sigma_mm, robot_sigma_deg : float
         The robot's stated accuracy: 1-sigma per axis of a reported position
-        (mm) and rotation (deg; the yaw on a 4-DOF robot).
+        (mm) and rotation (deg; the yaw on a 4-DOF robot). With
+        ``estimate_noise`` only the start of the estimate.
     corner_sigma_px : float, optional
         1-sigma per image axis of a detected corner, px; None estimates it
         from the per-view PnP residuals (``sum r^2 / (2 n - 6)`` pooled).
@@ -354,12 +304,18 @@ def bundle_adjust(
         Robust loss on every whitened residual.
     f_scale : float
         Whitened residual at which a robust loss starts to bend (sigmas).
+    estimate_noise : bool
+        Estimate the corner sigma of every camera and the robot's rotation
+        and translation sigmas from the residuals by variance-component
+        estimation (:mod:`handeye_cli.core.solve.variance`), starting from the
+        values given; the height's sigma stays as stated.
 
     Returns
     -------
     BundleResult
         Refined X, Y (and rig), covariance, per-axis sigmas, robot corrections,
-        reprojection RMS and the 4-DOF unobservable direction in words.
+        reprojection RMS, the noise estimate and the 4-DOF unobservable
+        direction in words.
 
     Raises
     ------
@@ -370,18 +326,8 @@ def bundle_adjust(
     UnsolvableError
         Fewer than 3 frames with corners, or ``J^T J`` singular at the solution.
     """
-    from scipy.optimize import least_squares
-    from scipy.sparse import coo_matrix
-
     configuration = Configuration(configuration)
-    if loss not in LOSSES:
-        raise InputError(f"loss: expected one of {', '.join(LOSSES)}, got {loss!r}")
-    given_sigmas = {"robot_sigma_mm": robot_sigma_mm, "robot_sigma_deg": robot_sigma_deg, "f_scale": f_scale}
-    if corner_sigma_px is not None:
-        given_sigmas["corner_sigma_px"] = corner_sigma_px
-    for name, value in given_sigmas.items():
-        if not (np.isfinite(value) and value > 0):
-            raise InputError(f"{name}: expected a positive number, got {value}")
+    _check_arguments(loss, robot_sigma_mm, robot_sigma_deg, corner_sigma_px, f_scale)
     P = se3.check_se3(np.asarray(base_T_flange, dtype=float), "base_T_flange")
     if P.ndim != 3:
         raise InputError(f"base_T_flange: expected shape (N, 4, 4), got {P.shape}")
@@ -390,34 +336,11 @@ def bundle_adjust(
     if obj.ndim != 2 or obj.shape[1] != 3:
         raise InputError(f"object_points: expected shape (M, 3), got {obj.shape}")
     n_cam = len(cameras)
-    views = _read_views(observations, n, cameras, obj)
-
-    # per-view PnP: the linear start and the corner sigma
-    pnp: list[list[np.ndarray | None]] = [[None] * n_cam for _ in range(n)]
-    sq_sum, n_coords, n_views = 0.0, 0, 0
-    for i in range(n):
-        for k, view in enumerate(views[i]):
-            if view is None:
-                continue
-            T = _board_pose(cameras[k], *view)
-            pnp[i][k] = T
-            r = cameras[k].project(se3.apply_T(T, view[0])) - view[1]
-            sq_sum, n_coords, n_views = sq_sum + float(np.sum(r**2)), n_coords + r.size, n_views + 1
+    views = read_views(observations, n, cameras, obj)
+    pnp, pnp_sigma = pnp_starts(views, cameras, n)
     sigma_estimated = corner_sigma_px is None
-    if sigma_estimated:
-        # floored: exact (simulated) corners would otherwise whiten by zero and make J^T J singular
-        corner_sigma_px = max(float(np.sqrt(sq_sum / max(n_coords - 6 * n_views, 1))), MIN_CORNER_SIGMA_PX)
-
-    if cam0_T_cams is None:
-        if n_cam > 1 and not estimate_rig:
-            raise InputError("cam0_T_cams: a rig needs each camera's pose in cam0, or estimate_rig=True")
-        rig0 = _start_rig(pnp, n_cam) if n_cam > 1 else (np.eye(4),)
-    else:
-        if len(cam0_T_cams) != n_cam:
-            raise InputError(f"cam0_T_cams: expected one per camera ({n_cam}), got {len(cam0_T_cams)}")
-        rig0 = tuple(se3.check_se3(T, f"cam0_T_cams[{k}]") for k, T in enumerate(cam0_T_cams))
-        if not np.allclose(rig0[0], np.eye(4), atol=1e-12):
-            raise InputError("cam0_T_cams[0]: cam0 in cam0 must be the identity")
+    corner_sigma_px = pnp_sigma if sigma_estimated else float(corner_sigma_px)
+    rig0 = _rig_start(pnp, n_cam, cam0_T_cams, estimate_rig)
 
     seen = np.array([any(v is not None for v in row) for row in views])
     if seen.sum() < 3:
@@ -428,18 +351,7 @@ def bundle_adjust(
             for i in range(n)
         ]
     )
-    if dof is None:
-        dof = 4 if rotation_axis_spread(P[seen]).spread_deg < PARALLEL_SPREAD_DEG else 6
-    if dof not in (4, 6):
-        raise InputError(f"dof: expected 4 or 6, got {dof!r}")
-    if dof == 4:
-        constraint = constraint or VerticalConstraint()
-        given = constraint.given()
-        if not given or given[0] not in _HEIGHT_FOR[configuration] or not constraint.sigma_m:
-            raise InputError(
-                f"4-DOF bundle ({configuration.value}) needs {' or '.join(_HEIGHT_FOR[configuration])} "
-                "and its sigma_m: the height is unobservable from motion (handeye-math.md section 4)"
-            )
+    dof, constraint = _check_dof(dof, P[seen], configuration, constraint)
     if X0 is None or Y0 is None:
         start = solve(P[seen], C0[seen], configuration, solver="kronecker", constraints=constraint, dof=dof)
         X0, Y0 = start.X, start.Y
@@ -454,163 +366,115 @@ def bundle_adjust(
         X0, Y0, basis = analysis.X, analysis.Y, analysis.basis
         z0 = np.linalg.lstsq(basis, analysis.values, rcond=None)[0]
 
-    # parameter layout: [X 6 | Y 6 | rig 6 per camera K >= 1 | systematic | robot k per pose]
-    k_dof = 6 if dof == 6 else 4
-    n_rig = 6 * (n_cam - 1) if estimate_rig else 0
-    n_sys = basis.shape[1]
-    i_rig, i_sys = 12, 12 + n_rig
-    i_rob = i_sys + n_sys
-    n_main = i_rob
-    n_par = i_rob + k_dof * n
-    rob_sigma = np.repeat([np.radians(robot_sigma_deg), robot_sigma_mm / 1e3], 3)
-    if dof == 4:
-        rob_sigma = np.array([*rob_sigma[3:], rob_sigma[2]])  # [d_x, d_y, d_z, yaw] as in refine.py
-
-    data = []
-    for k in range(n_cam):
-        rows = [(i, v) for i in range(n) if (v := views[i][k]) is not None]
-        data.append(
-            _Views(
-                frame=np.concatenate([np.full(len(v[1]), i) for i, v in rows]) if rows else np.zeros(0, int),
-                points=np.concatenate([v[0] for _, v in rows]) if rows else np.zeros((0, 3)),
-                uv=np.concatenate([v[1] for _, v in rows]) if rows else np.zeros((0, 2)),
-            )
-        )
-    n_corner_rows = 2 * sum(len(d.frame) for d in data)
-
-    def corrections(xi: np.ndarray) -> np.ndarray:
-        if dof == 6:
-            return xi
-        return np.concatenate([np.zeros((n, 2)), xi[:, 3:4], xi[:, :3]], axis=1)  # [w | d]
-
-    def unpack(p: np.ndarray):
-        X = _perturb(X0, p[:6])
-        Y = _perturb(Y0, p[6:12])
-        rig = [rig0[0]] + [
-            _perturb(rig0[k], p[i_rig + 6 * (k - 1) : i_rig + 6 * k]) if estimate_rig else rig0[k]
-            for k in range(1, n_cam)
-        ]
-        s = basis @ p[i_sys:i_rob] if n_sys else np.zeros(model.size)
-        xi = p[i_rob:].reshape(n, k_dof)
-        P_true = _perturb(model.true_poses(P, s), corrections(xi))
-        return X, Y, rig, s, xi, P_true
-
-    def pixel_errors(p: np.ndarray) -> list[np.ndarray]:
-        X, Y, rig, _, _, P_true = unpack(p)
-        C0_pred = _chain(X, Y, P_true, configuration)
-        out = []
-        for k, d in enumerate(data):
-            C = (se3.invert_T(rig[k]) @ C0_pred)[d.frame]  # camK_T_target per corner
-            pts = np.einsum("nij,nj->ni", C[:, :3, :3], d.points) + C[:, :3, 3]
-            out.append(cameras[k].project(pts) - d.uv)
-        return out
-
-    def residuals(p: np.ndarray) -> np.ndarray:
-        X, Y, _, _, xi, _ = unpack(p)
-        parts = [(e / corner_sigma_px).ravel() for e in pixel_errors(p)]
-        parts.append((xi / rob_sigma).ravel())
-        if dof == 4:
-            parts.append(np.array([_height_residual(X, Y, P[0, :3, :3], constraint) / constraint.sigma_m]))
-        return np.concatenate(parts)
-
-    # sparsity: corner rows see X, Y, the systematic directions, their camera's rig and frame's correction
-    rows, cols = [], []
-    row0 = 0
-    shared = np.r_[0:12, i_sys:i_rob]
-    for k, d in enumerate(data):
-        r = row0 + np.arange(2 * len(d.frame))
-        f = np.repeat(d.frame, 2)
-        own = list(shared) + (list(range(i_rig + 6 * (k - 1), i_rig + 6 * k)) if estimate_rig and k else [])
-        rows.append(np.repeat(r, len(own)))
-        cols.append(np.tile(own, len(r)))
-        rows.append(np.repeat(r, k_dof))
-        cols.append((i_rob + k_dof * f[:, None] + np.arange(k_dof)).ravel())
-        row0 += len(r)
-    rows.append(row0 + np.arange(k_dof * n))
-    cols.append(i_rob + np.arange(k_dof * n))
-    n_res = row0 + k_dof * n
-    if dof == 4:
-        rows.append(np.full(12, n_res))
-        cols.append(np.arange(12))
-        n_res += 1
-    rows_a, cols_a = np.concatenate(rows), np.concatenate(cols)
-    sparsity = coo_matrix((np.ones(rows_a.size), (rows_a, cols_a)), shape=(n_res, n_par)).tocsr()
-    sparsity.data[:] = 1
-
+    problem = Problem(
+        P=P,
+        configuration=configuration,
+        cameras=cameras,
+        data=_flatten_views(views, n, n_cam),
+        rig0=rig0,
+        X0=X0,
+        Y0=Y0,
+        model=model,
+        basis=basis,
+        dof=dof,
+        constraint=constraint,
+        estimate_rig=estimate_rig,
+    )
+    x0 = np.zeros(problem.n_par)
+    x0[problem.i_sys : problem.i_rob] = z0
     distance_m = float(np.median(np.linalg.norm(C0[seen, :3, 3], axis=1)))
-    x_scale = np.concatenate(
-        [
-            np.tile(np.repeat([STEP_SCALE_M / distance_m, STEP_SCALE_M], 3), 2 + n_rig // 6),
-            np.full(n_sys, STEP_SCALE_M),  # a unit of z moves the stacked robot-world residual by 1 m
-            np.tile(rob_sigma, n),
-        ]
-    )
-    x0 = np.zeros(n_par)
-    x0[i_sys:i_rob] = z0
+    sparsity = problem.sparsity()
+    groups = problem.groups()
+    cam_groups = [g for g in groups if g.startswith("corner_px.")]
+    given = {g: corner_sigma_px for g in cam_groups}
+    given.update({"robot_rad": np.radians(robot_sigma_deg), "robot_m": robot_sigma_mm / 1e3})
+    floors = {g: MIN_CORNER_SIGMA_PX for g in cam_groups}
+    floors.update({g: MIN_ROBOT_SIGMA_FRACTION * given[g] for g in ("robot_rad", "robot_m")})
 
-    reproj_start = np.concatenate(pixel_errors(x0))
-    cost_before = _cost(residuals(x0), loss, f_scale)
-    # The robust loss goes into the residual itself, r -> f sign(r) sqrt(rho((r / f)^2)), whose squares
-    # sum to the robust cost exactly, and scipy runs plain Gauss-Newton on it. scipy's own loss= applies
-    # Triggs' correction, which zeroes the curvature of every residual beyond f_scale (huber, cauchy);
-    # its lsmr trust-region steps then crawl (thousands of iterations measured here).
-    res = least_squares(
-        lambda p: _robust(residuals(p), loss, f_scale),
-        x0,
-        jac_sparsity=sparsity,
-        method="trf",
-        x_scale=x_scale,
-        ftol=1e-10,
-        xtol=1e-10,
-        gtol=1e-10,
-        # lsmr's default tolerances (1e-6) leave each step inexact: 4000 iterations measured on noisy data
-        tr_options={"atol": 1e-12, "btol": 1e-12},
-    )
-    J = res.jac
-    JtJ = (J.T @ J).toarray()
-    eig = np.linalg.eigvalsh(JtJ)
-    if not eig[0] > SINGULAR_RTOL * eig[-1]:
-        raise UnsolvableError(
-            "bundle: J^T J is singular; a direction of X or Y is unobservable "
-            "(4-DOF: give the height; rig: every camera must see the board)"
+    def split(sigmas: dict) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([sigmas[g] for g in cam_groups]), problem.robot_sigma(
+            sigmas["robot_rad"], sigmas["robot_m"]
         )
-    cov_full = np.linalg.inv(JtJ)
-    X, Y, rig, s, xi, _ = unpack(res.x)
+
+    start_sigmas = split(given)
+    cost_before = robust_cost(problem.residuals(x0, *start_sigmas), loss, f_scale)
+    current = {"x": x0}
+
+    def solve_once(sigmas: dict):
+        corner_sigma, rob_sigma = split(sigmas)
+        res = minimise(problem, current["x"], corner_sigma, rob_sigma, loss, f_scale, sparsity, distance_m)
+        current["x"] = res.x
+        cov_full = inverse_normal(res.jac)
+        return res.fun, res.jac, cov_full, (res, cov_full, corner_sigma, rob_sigma)
+
+    with single_thread_blas():
+        if estimate_noise:
+            noise, state = estimate_components(solve_once, groups, given, floors=floors, settled=_settled)
+        else:
+            _, J, cov_full, state = solve_once(given)
+            noise = None
+    res, cov_full, corner_sigma, rob_sigma = state
+    return _result(
+        problem, res, cov_full, corner_sigma, rob_sigma, analysis, noise,
+        cost_before=cost_before,
+        reproj_start=np.concatenate(problem.pixel_errors(x0)),
+        sigma_estimated=sigma_estimated or (noise is not None),
+        loss=loss,
+        f_scale=f_scale,
+    )  # fmt: skip
+
+
+#: The noise estimate has settled when X, Y move by less than this fraction of their sigma between rounds
+#: and their sigmas change by less than this fraction.
+SETTLED_FRACTION = 0.01
+
+
+def _settled(previous, state) -> bool:
+    """X, Y and their sigmas no longer move between two rounds of the noise estimate."""
+    (res0, cov0, *_), (res1, cov1, *_) = previous, state
+    sd0, sd1 = np.sqrt(np.diag(cov0)[:12]), np.sqrt(np.diag(cov1)[:12])
+    moved = np.max(np.abs(res1.x[:12] - res0.x[:12]) / sd1)
+    return bool(moved < SETTLED_FRACTION and np.max(np.abs(sd1 / sd0 - 1.0)) < SETTLED_FRACTION)
+
+
+def _result(problem, res, cov_full, corner_sigma, rob_sigma, analysis, noise, **info) -> BundleResult:
+    """Covariance in the reported parameters, per-axis sigmas, corrections and fit of one solution."""
+    n, i_sys, i_rob, n_main = problem.n, problem.i_sys, problem.i_rob, problem.i_rob
+    model = problem.model
+    X, Y, rig, s, xi, _ = problem.unpack(res.x)
     cov = cov_full[:n_main, :n_main]
-    if n_sys:
+    if problem.n_sys:
         # z -> s through the basis: the covariance is reported in the model's own parameters
         T = np.zeros((i_sys + model.size, n_main))
         T[:i_sys, :i_sys] = np.eye(i_sys)
-        T[i_sys:, i_sys:] = basis
+        T[i_sys:, i_sys:] = problem.basis
         cov = T @ cov @ T.T
     sys_sigmas = np.full(model.size, np.nan)
-    if n_sys:
+    if problem.n_sys:
         sys_sigmas = np.where(analysis.observable, np.sqrt(np.diag(cov[i_sys:, i_sys:])), np.nan)
     sd = np.sqrt(np.diag(cov))
-    rob_sd = corrections(np.sqrt(np.diag(cov_full)[i_rob:]).reshape(n, k_dof))
-    wcorr = corrections(xi)
+    rob_sd = problem.corrections(np.sqrt(np.diag(cov_full)[i_rob:]).reshape(n, problem.k_dof))
+    wcorr = problem.corrections(xi)
 
-    errors = pixel_errors(res.x)
+    errors = problem.pixel_errors(res.x)
     sq = np.zeros(n)
     counts = np.zeros(n)
-    for d, e in zip(data, errors, strict=True):
+    for d, e in zip(problem.data, errors, strict=True):
         sq += np.bincount(d.frame, weights=np.sum(e**2, axis=1), minlength=n)
         counts += np.bincount(d.frame, minlength=n)
     with np.errstate(invalid="ignore", divide="ignore"):
         per_frame = np.sqrt(sq / counts)
     all_e = np.concatenate(errors)
-    names = ["X.rx", "X.ry", "X.rz", "X.tx", "X.ty", "X.tz", "Y.rx", "Y.ry", "Y.rz", "Y.tx", "Y.ty", "Y.tz"]
-    if estimate_rig:
-        names += [f"cam0_T_cam{k}.{a}" for k in range(1, n_cam) for a in ("rx", "ry", "rz", "tx", "ty", "tz")]
-    if n_sys:
-        names += list(model.parameter_names)
-    m = n_res - n_par
+    reproj_start = info["reproj_start"]
+    m = problem.n_res - problem.n_par
+    whitened = problem.residuals(res.x, corner_sigma, rob_sigma)
+    constraint = problem.constraint
     return BundleResult(
         X=X,
         Y=Y,
         cam0_T_cams=tuple(rig),
         covariance=cov,
-        parameter_names=tuple(names),
+        parameter_names=tuple(problem.names()),
         sigma_X_deg=np.degrees(sd[:3]),
         sigma_X_mm=1e3 * sd[3:6],
         sigma_Y_deg=np.degrees(sd[6:9]),
@@ -621,13 +485,15 @@ def bundle_adjust(
         robot_correction_sigma_mm=1e3 * rob_sd[:, 3:],
         reproj_rms_px=float(np.sqrt(np.mean(np.sum(all_e**2, axis=1)))),
         reproj_rms_px_per_frame=per_frame,
-        cost_before=cost_before,
+        cost_before=info["cost_before"],
         cost_after=float(res.cost),
         n_iterations=int(res.njev) - 1,
-        corner_sigma_px=float(corner_sigma_px),
-        corner_sigma_estimated=sigma_estimated,
-        dof=dof,
-        unobservable=_unobservable_words(P, configuration, constraint) if dof == 4 else None,
+        corner_sigma_px=float(corner_sigma[0]),
+        corner_sigma_estimated=info["sigma_estimated"],
+        dof=problem.dof,
+        unobservable=unobservable_words(problem.P, problem.configuration, constraint)
+        if problem.dof == 4
+        else None,
         systematic=analysis,
         systematic_values=s,
         systematic_sigmas=sys_sigmas,
@@ -635,14 +501,18 @@ def bundle_adjust(
             "nfev": int(res.nfev),
             "status": int(res.status),
             "message": str(res.message),
-            "chi2_per_dof": float(np.sum(residuals(res.x) ** 2) / m) if m > 0 else float("nan"),
-            "loss": loss,
-            "f_scale": float(f_scale),
+            "chi2_per_dof": float(np.sum(whitened**2) / m) if m > 0 else float("nan"),
+            "loss": info["loss"],
+            "f_scale": float(info["f_scale"]),
             "reproj_rms_px_start": float(np.sqrt(np.mean(np.sum(reproj_start**2, axis=1)))),
-            "n_corners": n_corner_rows // 2,
-            "n_parameters": n_par,
+            "n_corners": problem.i_prior // 2,
+            "n_parameters": problem.n_par,
             "constraint": None
-            if dof == 6
+            if problem.dof == 6
             else {"source": constraint.given()[0], "sigma_m": float(constraint.sigma_m)},
         },
+        robot_sigma_deg=float(np.degrees(rob_sigma[0 if problem.dof == 6 else 3])),
+        robot_sigma_mm=float(1e3 * rob_sigma[3 if problem.dof == 6 else 0]),
+        corner_sigma_px_per_camera=tuple(float(v) for v in corner_sigma),
+        noise=noise,
     )

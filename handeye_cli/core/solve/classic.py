@@ -2,7 +2,7 @@
 
 Each takes ``(base_T_flange, cam_T_target, configuration)``, forms the
 motions with :func:`handeye_cli.core.motions.relative_motions` (both
-configurations, handeye-math.md section 2) and returns ``(X, Y, diagnostics)``.
+configurations, docs/frames.md#the-two-configurations) and returns ``(X, Y, diagnostics)``.
 Each follows the formulation of OpenCV's ``calibrateHandEye`` (OpenCV 5.1
 forms every pair ``i < j``, our ``pairs="all"``), so that OpenCV serves as an
 independent check. Quaternions are taken with ``w >= 0`` for every rotation
@@ -51,6 +51,27 @@ _DOC_PARAMS = """
     diagnostics : dict
         ``n_motions`` and method-specific values (plain Python).
 """
+
+
+#: Motions turning by more than this (deg, robot or camera) are dropped by the solvers that read a
+#: rotation through its quaternion or rotation vector (tsai, park, horaud, daniilidis): near a half turn
+#: the sign of the axis is decided by noise, and one flipped motion pulls the answer by degrees
+#: (OpenCV filters such pairs since PR #24897). The matrix solvers (kronecker, andreff, shah, li,
+#: sylvester) have no such sign and keep them.
+HALF_TURN_LIMIT_DEG = 170.0
+
+
+def _drop_half_turns(A: np.ndarray, B: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray, int]:
+    """The motions whose robot and camera rotations both turn by at most ``HALF_TURN_LIMIT_DEG``."""
+    limit = np.radians(HALF_TURN_LIMIT_DEG)
+    keep = (se3.rotation_angle(A[:, :3, :3]) <= limit) & (se3.rotation_angle(B[:, :3, :3]) <= limit)
+    if keep.sum() < 2:
+        raise UnsolvableError(
+            f"{name}: only {int(keep.sum())} of {len(A)} motions turn by less than {HALF_TURN_LIMIT_DEG:g} deg; "
+            "near a half turn the axis sign is ill-posed for this solver: use --solver kronecker, or "
+            "--pairs all to form more motions"
+        )
+    return A[keep], B[keep], int(len(A) - keep.sum())
 
 
 def _quat_wxyz(R: np.ndarray) -> np.ndarray:
@@ -112,6 +133,7 @@ def tsai(
         When fewer than two motions remain in ``angle_range_deg``.
     """
     A, B, _ = relative_motions(base_T_flange, cam_T_target, configuration, pairs)
+    A, B, n_half = _drop_half_turns(A, B, "tsai")
     p_a = 2.0 * _quat_wxyz(A[:, :3, :3])[:, 1:]
     p_b = 2.0 * _quat_wxyz(B[:, :3, :3])[:, 1:]
     if angle_range_deg is not None:
@@ -132,7 +154,15 @@ def tsai(
     w = np.sqrt(max(1.0 - q @ q, 0.0))
     R = 2.0 * np.outer(q, q) + 2.0 * w * se3.skew(q) + (1.0 - 2.0 * (q @ q)) * np.eye(3)
     t = solve_translation(A, B, R)
-    return _finish(R, t, base_T_flange, cam_T_target, configuration, {"n_motions": len(A)}, "tsai")
+    return _finish(
+        R,
+        t,
+        base_T_flange,
+        cam_T_target,
+        configuration,
+        {"n_motions": len(A), "n_half_turns_dropped": n_half},
+        "tsai",
+    )
 
 
 def park(
@@ -145,6 +175,7 @@ def park(
     by SVD. Translation as in Tsai-Lenz.
     """
     A, B, _ = relative_motions(base_T_flange, cam_T_target, configuration, pairs)
+    A, B, n_half = _drop_half_turns(A, B, "park")
     alpha = se3.rotvec_from_matrix(A[:, :3, :3])
     beta = se3.rotvec_from_matrix(B[:, :3, :3])
     M = np.einsum("mi,mj->ij", beta, alpha)
@@ -155,7 +186,7 @@ def park(
         )
     R = se3.project_to_SO3(M.T)
     t = solve_translation(A, B, R)
-    diag = {"n_motions": len(A), "M_singular_values": [float(v) for v in s]}
+    diag = {"n_motions": len(A), "n_half_turns_dropped": n_half, "M_singular_values": [float(v) for v in s]}
     return _finish(R, t, base_T_flange, cam_T_target, configuration, diag, "park")
 
 
@@ -169,6 +200,7 @@ def horaud(
     squares. Translation as in Tsai-Lenz.
     """
     A, B, _ = relative_motions(base_T_flange, cam_T_target, configuration, pairs)
+    A, B, n_half = _drop_half_turns(A, B, "horaud")
     qa = _quat_wxyz(A[:, :3, :3])
     qb = _quat_wxyz(B[:, :3, :3])
     r0, rx, ry, rz = qa.T
@@ -196,7 +228,7 @@ def horaud(
     evals, evecs = np.linalg.eigh(S)
     R = _rotation_from_wxyz(evecs[:, 0])
     t = solve_translation(A, B, R)
-    diag = {"n_motions": len(A), "eigenvalues": [float(v) for v in evals]}
+    diag = {"n_motions": len(A), "n_half_turns_dropped": n_half, "eigenvalues": [float(v) for v in evals]}
     return _finish(R, t, base_T_flange, cam_T_target, configuration, diag, "horaud")
 
 
@@ -246,6 +278,7 @@ def daniilidis(
     ``q^T q = 1`` and ``q^T q' = 0`` (eqs. 34, 35).
     """
     A, B, _ = relative_motions(base_T_flange, cam_T_target, configuration, pairs)
+    A, B, n_half = _drop_half_turns(A, B, "daniilidis")
     n = len(A)
 
     def dual(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -280,7 +313,7 @@ def daniilidis(
     q, q_d = dq[:4], dq[4:]
     t = 2.0 * _qmult(q_d, q * np.array([1.0, -1.0, -1.0, -1.0]))[1:]
     R = _rotation_from_wxyz(q)
-    diag = {"n_motions": n, "singular_values": [float(v) for v in sv]}
+    diag = {"n_motions": n, "n_half_turns_dropped": n_half, "singular_values": [float(v) for v in sv]}
     return _finish(R, t, base_T_flange, cam_T_target, configuration, diag, "daniilidis")
 
 

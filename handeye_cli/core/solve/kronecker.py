@@ -1,4 +1,4 @@
-"""Kronecker (vectorisation) solver of ``A X = X B`` (handeye-math.md section 3).
+"""Kronecker (vectorisation) solver of ``A X = X B`` (docs/solvers.md#kronecker-vectorisation).
 
 With column-major ``vec``, each motion gives 12 rows in the 12 unknowns
 ``[vec(R_X); t_X]``::
@@ -61,7 +61,7 @@ class KroneckerSolution:
 
 
 def length_scale(A: np.ndarray) -> float:
-    """RMS of the robot translations ``|t_A|``, metres (handeye-math.md section 3).
+    """RMS of the robot translations ``|t_A|``, metres (docs/solvers.md#unit-scaling).
 
     Raises
     ------
@@ -188,7 +188,7 @@ def kronecker_from_motions(
     rank_rtol: float = RANK_RTOL,
     x_frame: str = "X's frame",
 ) -> KroneckerSolution:
-    """Solve ``A X = X B`` by vectorisation with unit scaling (handeye-math.md section 3).
+    """Solve ``A X = X B`` by vectorisation with unit scaling (docs/solvers.md#unit-scaling).
 
     Parameters
     ----------
@@ -273,7 +273,7 @@ def solve_kronecker(
     pairs: str = "all",
     rank_rtol: float = RANK_RTOL,
 ) -> tuple[np.ndarray, np.ndarray, dict]:
-    """Hand-eye calibration by the scaled Kronecker system (handeye-math.md section 3).
+    """Hand-eye calibration by the scaled Kronecker system (docs/solvers.md#kronecker-vectorisation).
 
     Parameters
     ----------

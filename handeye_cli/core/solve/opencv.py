@@ -1,4 +1,4 @@
-"""Adapter to OpenCV's hand-eye solvers: the independent oracle (handeye-math.md section 2).
+"""Adapter to OpenCV's hand-eye solvers: the independent oracle (docs/frames.md#opencv-conventions).
 
 OpenCV names transforms ``X2Y`` for ``Y_T_X`` (a point in X mapped into Y).
 The names are translated here, at the call, and nowhere else:

@@ -1,6 +1,6 @@
 """Robot-world solvers of ``A_i X = Y B_i``: Shah (2013) and Li-Wang-Wu (2010).
 
-Absolute poses, no pair differencing (handeye-math.md section 2).
+Absolute poses, no pair differencing (docs/frames.md#the-two-configurations).
 :func:`handeye_cli.core.motions.robot_world_form` gives ``A_i X = Y B_i``
 in our names for both configurations. As in OpenCV's
 ``calibrateRobotWorldHandEye`` (and Shah's paper) the camera pose goes on

@@ -1,4 +1,4 @@
-"""The second paper's method: constrained Sylvester form of ``A X = X B`` (handeye-math.md section 7).
+"""The second paper's method: constrained Sylvester form of ``A X = X B`` (docs/solvers.md#sylvester-solver).
 
 ``A X - X B = 0`` is a homogeneous Sylvester equation in the 4x4 ``X``. With
 the last row of ``X`` fixed to ``[0 0 0 1]`` its residual is affine in the

@@ -1,4 +1,4 @@
-"""Systematic robot error: global models of the reported poses (handeye-math.md section 9).
+"""Systematic robot error: global models of the reported poses (docs/solvers.md#systematic-robot-models).
 
 The controller's reported pose ``P'_i`` differs from the true ``P_i`` by a
 global model with a few parameters, the same for every pose:

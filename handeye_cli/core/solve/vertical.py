@@ -1,4 +1,4 @@
-"""Robots that rotate about base z only: 4-DOF solve and vertical correction (handeye-math.md section 4).
+"""Robots that rotate about base z only: 4-DOF solve and vertical correction (docs/four-dof.md).
 
 On a SCARA, Delta or 4-R(2-SS) robot every rotation is ``R_P = Rz(phi) R0``
 (flange z up: ``R0 = I``; flange z down: ``R0 = Rx(pi)``). Then
@@ -54,7 +54,7 @@ _APPLIES_TO = {
 
 @dataclass(frozen=True)
 class VerticalConstraint:
-    """What the user knows about heights on a 4-DOF robot (handeye-math.md section 4).
+    """What the user knows about heights on a 4-DOF robot (docs/four-dof.md#what-the-user-gives).
 
     Give exactly one of the three heights (the one that matches the
     configuration) and optionally ``target_flat``.
@@ -114,7 +114,7 @@ def missing_constraint_message(configuration: Configuration, spread: AxisSpread)
 
 
 def unobservable_direction(base_T_flange: np.ndarray, configuration: Configuration) -> np.ndarray:
-    """Direction of ``t_X`` that motion cannot fix on a 4-DOF robot (handeye-math.md section 4).
+    """Direction of ``t_X`` that motion cannot fix on a 4-DOF robot (docs/four-dof.md#the-unobservable-height).
 
     Parameters
     ----------
@@ -154,7 +154,7 @@ def check_vertical_axis(spread: AxisSpread) -> None:
 def flat_target_rotation(
     R_X: np.ndarray, cam_T_target: np.ndarray, u: np.ndarray
 ) -> tuple[np.ndarray, float]:
-    """Correct the tilt of ``R_X`` from a flat-mounted plate (handeye-math.md section 4).
+    """Correct the tilt of ``R_X`` from a flat-mounted plate (docs/four-dof.md#plate-mounted-flat).
 
     Every view gives ``R_X^T u = +/- R_C e_z``: the unobservable axis ``u``
     seen by the camera is the board normal. The mean normal replaces
@@ -288,7 +288,7 @@ def solve_vertical(
     spread: AxisSpread | None = None,
     rank_rtol: float = RANK_RTOL,
 ) -> tuple[np.ndarray, np.ndarray, dict]:
-    """Full 3D hand-eye solution for a 4-DOF robot (handeye-math.md sections 3 and 4).
+    """Full 3D hand-eye solution for a 4-DOF robot (docs/four-dof.md#solve-with-the-direction-removed).
 
     1. Kronecker system with the unobservable direction ``u`` of ``t_X``
        removed (rank 11): ``R_X`` and the two observable components of

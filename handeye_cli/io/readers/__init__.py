@@ -1,4 +1,4 @@
-"""Readers behind ``handeye detect``: one interface, chosen by what the input is (recordings.md).
+"""Readers behind ``handeye detect``: one interface, chosen by what the input is (docs/recordings.md).
 
 >>> rec = open_recording("session/")            # doctest: +SKIP
 >>> rec.cameras["cam0"].K                       # doctest: +SKIP
@@ -12,8 +12,9 @@ Inputs:
   (split bags; zstd/lz4 chunks; rosbag2 file compression), or one ``.mcap``;
 * a Foxglove MCAP (JSON as our simulator writes it, or protobuf with
   mcap-protobuf-support installed); ``bag.py`` reads both kinds;
-* a folder of images with ``poses.yaml`` / ``poses.csv`` and intrinsics
-  (``folder.py``), our simulator's folder layout included.
+* a folder of images with robot poses and intrinsics (``folder.py``): our
+  simulator's layout, ViSP's (``visp.py``), 4x4 text files (``matrices.py``),
+  ``poses.yaml`` / ``poses.csv``; intrinsics of any kind ``intrinsics.py`` reads.
 
 Pure I/O: decoding and tf look-ups, no detection.
 """
@@ -54,6 +55,16 @@ def _bag_files(directory: Path) -> list[Path]:
     return [directory / str(name) for name in names]
 
 
+def _folder_only(source: Path, **options: object) -> None:
+    """Refuse the folder-only options for a bag (its tf is base_T_flange in metres; it has camera infos)."""
+    given = [name.replace("_", "-") for name, value in options.items() if value is not None]
+    if given:
+        raise InputError(
+            f"{source}: --{', --'.join(given)} apply to a folder of images and pose files, not to a bag "
+            "(ROS tf is metres, parent_T_child; intrinsics come from its camera_info)"
+        )
+
+
 def open_recording(
     path: str | os.PathLike[str],
     *,
@@ -63,6 +74,10 @@ def open_recording(
     pose_topic: str | None = None,
     static_tf: dict | None = None,
     pose_format: str | dict | None = None,
+    layout: str | None = None,
+    length_unit: str | None = None,
+    robot_poses: str | None = None,
+    intrinsics: str | os.PathLike[str] | None = None,
 ) -> Recording:
     """Open a recording, choosing the reader by what ``path`` is.
 
@@ -89,6 +104,17 @@ def open_recording(
         Controller preset of a folder's ``poses.csv`` (``controllers.PRESETS``,
         or ``{"preset": "generic", "euler_seq": "ZYX", "angle_unit": "deg",
         "length_unit": "mm"}``); told from the CSV header by default.
+    layout : str, optional
+        A folder's layout (``folder.LAYOUTS``: ours, visp, matrices, generic);
+        found from its content by default.
+    length_unit : str, optional
+        ``"m"`` or ``"mm"``: unit of a folder's robot pose translations
+        [default: the format's, found from magnitudes for 4x4 text files].
+    robot_poses : str, optional
+        ``"base_T_flange"`` (default) or ``"flange_T_base"``: what a folder's
+        pose files hold.
+    intrinsics : str or PathLike, optional
+        A folder's intrinsics file, when it holds several or none.
 
     Returns
     -------
@@ -111,6 +137,9 @@ def open_recording(
         if is_bag or mcaps:
             if pose_format is not None:
                 raise InputError(f"{source}: --pose-format applies to a folder's poses.csv, not to a bag")
+            _folder_only(
+                source, layout=layout, length_unit=length_unit, robot_poses=robot_poses, intrinsics=intrinsics
+            )
             from handeye_cli.io.readers.bag import McapRecording
 
             files = _bag_files(source) if is_bag else mcaps
@@ -139,9 +168,16 @@ def open_recording(
             base_frame=base_frame,
             flange_frame=flange_frame,
             static_tf=static_tf,
+            layout=layout,
+            length_unit=length_unit,
+            robot_poses=robot_poses,
+            intrinsics=None if intrinsics is None else Path(intrinsics),
         )
     if source.suffix.lower() != ".mcap":
         raise InputError(f"{source}: expected an .mcap file, a ROS 2 bag directory or a folder of images")
+    _folder_only(
+        source, layout=layout, length_unit=length_unit, robot_poses=robot_poses, intrinsics=intrinsics
+    )
     from handeye_cli.io.readers.bag import McapRecording
 
     return McapRecording(

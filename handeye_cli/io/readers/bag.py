@@ -5,7 +5,7 @@ and files that mix them:
 
 * ``cdr`` with a ``ros2msg`` schema: mcap-ros2-support; with a ``ros2idl`` or
   empty schema, the ``rosbags`` type store when it is installed and knows the
-  type (recordings.md, "ROS 2 bags and MCAP");
+  type (docs/recordings.md#ros-2-bags-and-mcap);
 * ``json``: Foxglove's JSON layout (``bytes`` fields in base64), as our
   simulator writes it (``io/recording.py``);
 * ``protobuf``: mcap-protobuf-support, when installed.
@@ -420,7 +420,7 @@ class McapRecording(Recording):
                 raise InputError(
                     f"{self.source}: no messages on topic '{calibration}' (camera info of '{topic}')"
                 )
-            # image_rect* topics are rectified: their intrinsics are P, without distortion (recordings.md)
+            # image_rect* topics are rectified: their intrinsics are P, without distortion (docs/recordings.md)
             rectified = any(part.startswith("image_rect") for part in topic.split("/"))
             where = f"{self.source}: topic '{calibration}'"
             self.cameras[camera_id] = camera_from_message(

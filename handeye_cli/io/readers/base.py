@@ -26,6 +26,13 @@ class Recording(abc.ABC):
     warnings : list of str
         What was skipped and why (undecodable channels, conflicting tf
         parents, ...), one line each, for the caller to log.
+    notes : list of str
+        What was found rather than read (a length unit told from magnitudes,
+        poses without an image), one line each, for the caller to log.
+    timing_known : bool
+        False when the stamps are invented (a folder without them): frames
+        and poses are paired by construction and the robot's motion at a
+        frame is unknown, so no frame may be called moving.
     """
 
     def __init__(
@@ -40,6 +47,8 @@ class Recording(abc.ABC):
         self.source = source
         self.cameras: dict[str, CameraModel] = {}
         self.warnings: list[str] = []
+        self.notes: list[str] = []
+        self.timing_known = True
         self._base_frame = base_frame
         self._flange_frame = flange_frame
         self._pose_topic = pose_topic
@@ -78,6 +87,13 @@ class Recording(abc.ABC):
         recordings hold pose topics override both.
         """
         return iter(())
+
+    def frame_source(self, frame: ImageFrame) -> dict:
+        """Where a frame came from, for the detections' ``source``: its topic and stamp.
+
+        Folders override this with the image file (and the robot pose file).
+        """
+        return {"topic": frame.topic, "stamp_ns": int(frame.stamp_ns)}
 
     def _default_frames(self) -> tuple[str, str] | None:
         """(base, flange) the recording declares, if it does."""
@@ -207,7 +223,7 @@ class Recording(abc.ABC):
             base = found[0]
         base_T_flange = frame_T_flange.copy()
         for frame_id in sorted(set(frame_ids.tolist()) - {base}):
-            # PoseStamped names its parent frame: bring it into the base through tf (recordings.md)
+            # PoseStamped names its parent frame: bring it into the base through tf (docs/recordings.md#tf)
             mask = frame_ids == frame_id
             base_T_flange[mask] = self.tf().lookup(base, frame_id, stamps[mask]) @ frame_T_flange[mask]
         return stamps, base_T_flange

@@ -1,4 +1,4 @@
-"""Robot poses as controllers report them, to ``base_T_flange`` in metres (recordings.md, "Robot poses").
+"""Robot poses as controllers report them, to ``base_T_flange`` in metres (docs/recordings.md).
 
 =================  ==========================  ======  ==============================================
 preset             columns                     length  orientation

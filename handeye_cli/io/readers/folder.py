@@ -1,46 +1,42 @@
-"""Folder recordings: image files, robot poses in YAML or CSV, intrinsics in YAML.
+"""Folder recordings: image files, robot poses and intrinsics in the layouts labs' tools write.
 
-Two layouts:
+Layouts (``--layout``; found from the folder's content by default, see :func:`find_layout`):
 
-* ours, as ``handeye simulate`` writes it (``io/recording.py``): the manifest
-  ``recording.yaml`` names each frame's images and stamp, ``cameras.yaml``
-  holds the cameras and ``poses.yaml`` the stamped ``base_T_flange``;
-* any other folder: image files in ``images/`` (or the folder itself), one
-  camera, or several as ``cam<N>/`` subfolders or ``cam<N>_`` name prefixes;
-  names sort naturally (``img2`` before ``img10``) and the n-th image of each
-  camera goes with the n-th robot pose of ``poses.yaml`` or ``poses.csv``.
-  Stamps come from the pose file (``stamp_ns`` or ``time_s``), else frame n is
-  at n seconds. Intrinsics are ``cameras.yaml``, or one file per camera (named
-  ``cam<N>...`` when there are several) in OpenCV FileStorage or ROS
-  ``camera_info`` YAML.
+* ``ours``, as ``handeye simulate`` writes it (``io/recording.py``): the manifest ``recording.yaml``
+  names each frame's images and stamp, ``cameras.yaml`` holds the cameras and ``poses.yaml`` the
+  stamped ``base_T_flange``;
+* ``visp``: ``<prefix>image-<N>.png`` with ``<prefix>pose_fPe_<N>.yaml`` (``vpPoseVector``, m and
+  theta-u rad) and ``camera.xml`` (``visp.py``), paired by ``N``;
+* ``matrices``: 4x4 text files (``matrices.py``), one per pose paired with the images by the number
+  in the names (``images/img_004.png`` with ``poses/pose_004.txt``), or all in one file paired by
+  order; their length unit is found from their magnitudes or told (``--length-unit``);
+* ``generic``: ``poses.yaml`` / ``poses.csv`` (``posefiles.py``), the n-th image of each camera with
+  the n-th pose.
 
-``poses.csv`` holds one pose per row in a controller's convention
-(``controllers.py``), named by ``pose_format`` or told by its header; a first
-row with any non-number is the header. ``poses.yaml`` holds
-``{base_frame, flange_frame, poses: [{stamp_ns, base_T_flange}]}`` (``base_T_flange``
-as ``{translation_m, quat_xyzw}`` or 4x4), or, with a ``format`` key, rows of
-controller values: ``poses: [{stamp_ns, values: [...]}]`` or plain lists.
+Images are in ``images/`` (or the folder itself), one camera, or several as ``cam<N>/`` subfolders
+or ``cam<N>_`` name prefixes; names sort naturally (``img2`` before ``img10``). Stamps come from
+the pose file (``stamp_ns`` or ``time_s``); where it has none they are invented (frame n at n
+seconds) and the recording's timing is unknown (``timing_known`` False): the frames are paired by
+construction, and nothing can be said about the robot moving. Intrinsics: ``--intrinsics FILE``, or
+the folder's one intrinsics file (one per camera, named ``cam<N>...``, when there are several), of
+any kind ``intrinsics.py`` reads. ``--robot-poses flange_T_base`` inverts the poses read.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import re
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-from handeye_cli import model
 from handeye_cli.core import se3
-from handeye_cli.core.camera import CameraModel
 from handeye_cli.errors import InputError
-from handeye_cli.io import yaml_codec
-from handeye_cli.io.artefact import read_bytes
 from handeye_cli.io.readers import cameras as cameras_mod
+from handeye_cli.io.readers import intrinsics as intrinsics_mod
+from handeye_cli.io.readers import matrices, posefiles, visp
 from handeye_cli.io.readers.base import Recording
-from handeye_cli.io.readers.controllers import GENERIC_COLUMNS, PRESETS, poses_from_controller
+from handeye_cli.io.readers.controllers import LENGTH_UNITS
 from handeye_cli.io.readers.frames import ImageFrame
 from handeye_cli.io.readers.tf import TfBuilder
 
@@ -56,11 +52,11 @@ IMAGE_SUFFIXES = {
     ".ppm": "ppm",
     ".webp": "webp",
 }
+#: Layouts a folder can be read as (module docstring).
+LAYOUTS = ("ours", "visp", "matrices", "generic")
 #: Files of a folder that are never intrinsics.
 _NOT_INTRINSICS = frozenset({"recording.yaml", "poses.yaml", "static_tf.yaml"})
-_INTRINSICS_SUFFIXES = (".yaml", ".yml", ".xml")
-_CAMERA_PREFIX = re.compile(r"^(cam[0-9]+)(?:[_\-.]|$)")
-_STAMP_COLUMNS = {"stamp_ns": 1, "time_s": 1_000_000_000}
+_CAMERA_PREFIX = intrinsics_mod.CAMERA_PREFIX
 #: Spacing of the stamps given to frames when the pose file has none: one second per frame.
 FRAME_SPACING_NS = 1_000_000_000
 
@@ -69,41 +65,43 @@ def _natural(name: str) -> list:
     return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", name)]
 
 
-def _load_yaml(path: Path) -> dict:
-    return yaml_codec.load(read_bytes(path), str(path))
+def _number(path: Path) -> int | None:
+    found = re.findall(r"[0-9]+", path.stem)
+    return int(found[-1]) if found else None
 
 
-def _numbers(cells: list[str], where: str) -> list[float]:
-    try:
-        return [float(cell) for cell in cells]
-    except ValueError as err:
-        raise InputError(f"{where}: expected numbers, got {cells} ({err})") from err
+def _visp_pose_files(root: Path) -> dict[int, Path]:
+    out: dict[int, Path] = {}
+    for p in sorted(root.iterdir()):
+        m = visp.POSE_FILE.match(p.name)
+        if m and p.is_file():
+            n = int(m.group("n"))
+            if n in out:
+                raise InputError(f"{root}: {out[n].name} and {p.name} are both ViSP pose {n}")
+            out[n] = p
+    return out
 
 
-def _preset_from_header(header: list[str], where: str) -> str:
-    names = set(header)
-    fits = sorted({name for name, preset in PRESETS.items() if set(preset.columns) <= names})
-    # presets that differ only in name (fanuc, yaskawa) are one convention
-    conventions = {PRESETS[name] for name in fits}
-    if len(conventions) == 1:
-        return fits[0]
-    options = ", ".join([*PRESETS, "generic"])
-    found = f"it fits {', '.join(fits)}" if fits else "it fits none"
-    raise InputError(
-        f"{where}: cannot tell the pose format from the header ({found}); pass --pose-format ({options})"
-    )
+def find_layout(root: Path) -> str:
+    """The layout of a folder from its content (module docstring).
 
-
-def _controller_poses(rows: np.ndarray, pose_format: str | dict, where: str) -> np.ndarray:
-    if isinstance(pose_format, dict):
-        options = dict(pose_format)
-        preset = str(options.pop("preset", "generic"))
-    else:
-        preset, options = pose_format, {}
-    try:
-        return poses_from_controller(rows, preset, **options)
-    except InputError as err:
-        raise InputError(f"{where}: {err}") from err
+    Raises
+    ------
+    InputError
+        If it fits several layouts (the message names them and ``--layout``).
+    """
+    if (root / "recording.yaml").is_file():
+        return "ours"
+    found = []
+    if _visp_pose_files(root):
+        found.append("visp")
+    if (root / "poses.yaml").is_file() or (root / "poses.csv").is_file():
+        found.append("generic")
+    if "visp" not in found and matrices.find_pose_files(root) is not None:
+        found.append("matrices")
+    if len(found) > 1:
+        raise InputError(f"{root}: robot poses in the {' and the '.join(found)} layouts; pass --layout")
+    return found[0] if found else "generic"
 
 
 class FolderRecording(Recording):
@@ -119,11 +117,19 @@ class FolderRecording(Recording):
         told from the CSV header when omitted.
     base_frame, flange_frame, static_tf
         See ``open_recording``; the pose file's frames (``base``, ``flange``) by default.
+    layout : str, optional
+        One of ``LAYOUTS``; found from the content by default.
+    length_unit : str, optional
+        ``"m"`` or ``"mm"``: the unit of the pose files' translations, overriding the format's.
+    robot_poses : str, optional
+        ``"base_T_flange"`` (default) or ``"flange_T_base"`` (inverted on reading).
+    intrinsics : Path, optional
+        The intrinsics file, instead of the one found in the folder.
 
     Raises
     ------
     InputError
-        If images, intrinsics or poses are missing or do not pair up.
+        If images, intrinsics or poses are missing, ambiguous or do not pair up.
     """
 
     def __init__(
@@ -134,31 +140,123 @@ class FolderRecording(Recording):
         base_frame: str | None = None,
         flange_frame: str | None = None,
         static_tf: dict | None = None,
+        layout: str | None = None,
+        length_unit: str | None = None,
+        robot_poses: str | None = None,
+        intrinsics: Path | None = None,
     ) -> None:
         super().__init__(
             str(root), base_frame=base_frame, flange_frame=flange_frame, pose_topic=None, static_tf=static_tf
         )
+        if layout is not None and layout not in LAYOUTS:
+            raise InputError(f"--layout {layout!r}: expected one of {', '.join(LAYOUTS)}")
+        if length_unit is not None and length_unit not in ("m", "mm"):
+            raise InputError(f"--length-unit {length_unit!r}: expected m or mm")
         self._root = root
         self._pose_format = pose_format
+        self._length_unit = length_unit
+        self._robot_poses = robot_poses
+        self._intrinsics_option = intrinsics
         self._file_frames = ("base", "flange")
-        self._pose_file: Path | None = None
+        self._pose_file: Path | None = None  # or the folder of numbered pose files
+        self._pose_label = ""  # the pose files, for topics(), when there are several
         self._poses: tuple[np.ndarray, np.ndarray] | None = None  # stamps_ns (M,), base_T_flange (M, 4, 4)
+        self._pose_sources: dict[int, str] = {}  # stamp -> the robot pose's file (and index)
         self._intrinsics_files: list[Path] = []
+        self.rig: dict[str, np.ndarray] = {}  # camera_id -> cam0_T_cam, from a camchain
         # (stamp_ns, camera_id, path relative to the folder), in stamp order
         self._frames_list: list[tuple[int, str, str]] = []
-        if (root / "recording.yaml").is_file():
-            self._read_ours()
-        else:
-            self._read_generic()
+        self.layout = layout or find_layout(root)
+        if pose_format == "visp" and self.layout == "visp":
+            pose_format = self._pose_format = None  # what a ViSP user passes: the layout reads it
+        if pose_format is not None and self.layout != "generic":
+            raise InputError(f"{root}: --pose-format applies to a poses.csv, not to the {self.layout} layout")
+        {"ours": self._read_ours, "visp": self._read_visp, "matrices": self._read_matrices}.get(
+            self.layout, self._read_generic
+        )()
         self._frames_list.sort()
+
+    # --- robot poses, whatever their file ---------------------------------------------------------
+
+    def _to_base_T_flange(self, T: np.ndarray, unit: str | None, where: str) -> np.ndarray:
+        """Poses as stored (translations in ``unit``, None when unknown) to ``base_T_flange``, metres."""
+        t = np.asarray(T, dtype=float)[:, :3, 3]
+        if self._length_unit is not None:
+            chosen = self._length_unit
+        elif unit is None:
+            chosen, why = matrices.length_unit(t, where)
+            self.notes.append(f"{where}: robot translations {why}")
+        else:
+            matrices.check_declared_unit(t, unit, where)
+            chosen = unit
+        T = np.array(T, dtype=float)
+        T[:, :3, 3] *= LENGTH_UNITS[chosen]
+        if self._robot_poses == "flange_T_base":
+            self.notes.append(f"{where}: poses read as flange_T_base and inverted (--robot-poses)")
+        return matrices.to_base_T_flange(T, self._robot_poses, where)
+
+    def _pair_by_number(
+        self, images: dict[str, list[Path]], poses: dict[int, tuple[np.ndarray, str]]
+    ) -> None:
+        """Frames and poses paired by the number in their names: both stamped at number x 1 s."""
+        numbers = sorted(poses)
+        stamps = np.array(numbers, dtype=np.int64) * FRAME_SPACING_NS
+        self._poses = stamps, np.stack([poses[n][0] for n in numbers])
+        self._pose_sources = {int(s): poses[n][1] for s, n in zip(stamps, numbers, strict=True)}
+        self.timing_known = False
+        for camera_id, files in images.items():
+            numbered = [(self._number_of(path), path) for path in files]
+            for n, path in numbered:
+                if n is None:
+                    raise InputError(f"{path}: no number in the name to pair the image with a robot pose")
+            seen = {n for n, _ in numbered}
+            if len(seen) != len(files):
+                raise InputError(f"{self._root}: two {camera_id} images carry the same number")
+            for n, path in numbered:
+                self._frames_list.append(
+                    (n * FRAME_SPACING_NS, camera_id, path.relative_to(self._root).as_posix())
+                )
+            unpaired = [path.name for n, path in numbered if n not in poses]
+            without = [poses[n][1] for n in numbers if n not in seen]
+            if unpaired:
+                self.warnings.append(
+                    f"{self._root}: {camera_id} images without a robot pose: {', '.join(unpaired)}"
+                )
+            if without:
+                self.notes.append(
+                    f"{self._root}: robot poses without a {camera_id} image (skipped): {', '.join(without)}"
+                )
+
+    def _number_of(self, path: Path) -> int | None:
+        if self.layout == "visp":
+            match = visp.IMAGE_FILE.match(path.name)
+            return int(match["n"]) if match else None
+        return _number(path)
+
+    def _pair_by_order(self, images: dict[str, list[Path]], stamps: list[int] | None, what: str) -> None:
+        assert self._poses is not None
+        count = len(self._poses[1])
+        mismatched = {c: len(f) for c, f in images.items() if len(f) != count}
+        if mismatched:
+            listed = ", ".join(f"{n} of {c}" for c, n in mismatched.items())
+            raise InputError(
+                f"{self._root}: {listed} images but {count} poses in {what}; "
+                "images pair with poses by order, one pose per image"
+            )
+        if stamps is None:
+            self.timing_known = False
+        for camera_id, files in images.items():
+            for i, path in enumerate(files):
+                stamp = int(stamps[i]) if stamps is not None else i * FRAME_SPACING_NS
+                self._frames_list.append((stamp, camera_id, path.relative_to(self._root).as_posix()))
 
     # --- our layout --------------------------------------------------------------------------
 
     def _read_ours(self) -> None:
         manifest_path = self._root / "recording.yaml"
-        manifest = _load_yaml(manifest_path)
+        manifest = posefiles.load_yaml(manifest_path)
         cameras_path = self._root / "cameras.yaml"
-        doc = _load_yaml(cameras_path) if cameras_path.is_file() else manifest
+        doc = posefiles.load_yaml(cameras_path) if cameras_path.is_file() else manifest
         self._intrinsics_files = [cameras_path if cameras_path.is_file() else manifest_path]
         self.cameras = cameras_mod.cameras_from_ours(doc, str(self._intrinsics_files[0]))
         frames = manifest.get("frames")
@@ -177,15 +275,27 @@ class FolderRecording(Recording):
                         f"{where}: camera {camera_id!r} is not in {self._intrinsics_files[0].name}"
                     )
                 self._frames_list.append((stamp, camera_id, str(name)))
+        if self._intrinsics_option is not None:  # --intrinsics replaces the manifest's (handeye intrinsics)
+            self._load_intrinsics(sorted(self.cameras))
         pose_name = manifest.get("robot_poses", "poses.yaml")
         if (self._root / pose_name).is_file():
             self._pose_file = self._root / pose_name
-            self._poses = self._read_poses()
+            table = posefiles.read_pose_yaml(self._pose_file)
+            self._file_frames = table.frames
+            stamps = table.stamps_ns
+            if stamps is None:
+                stamps = [i * FRAME_SPACING_NS for i in range(len(table.T))]
+                self.timing_known = False
+            T = self._to_base_T_flange(table.T, table.unit, str(self._pose_file))
+            self._poses = np.asarray(stamps, dtype=np.int64), T
 
-    # --- any other folder --------------------------------------------------------------------
+    # --- the other layouts -------------------------------------------------------------------
+
+    def _image_folder(self) -> Path:
+        return self._root / "images" if (self._root / "images").is_dir() else self._root
 
     def _image_files(self) -> dict[str, list[Path]]:
-        folder = self._root / "images" if (self._root / "images").is_dir() else self._root
+        folder = self._image_folder()
         by_camera: dict[str, list[Path]] = {}
         subfolders = sorted(p for p in folder.iterdir() if p.is_dir() and re.fullmatch(r"cam[0-9]+", p.name))
         if subfolders:
@@ -210,153 +320,116 @@ class FolderRecording(Recording):
             raise InputError(f"{self._root}: no images ({suffixes}) in {folder.name}/ and no recording.yaml")
         return dict(sorted(by_camera.items(), key=lambda item: _natural(item[0])))
 
-    def _load_intrinsics(self, camera_ids: list[str]) -> None:
-        ours = self._root / "cameras.yaml"
-        if ours.is_file():
-            self._intrinsics_files = [ours]
-            self.cameras = cameras_mod.cameras_from_ours(_load_yaml(ours), str(ours))
-            missing = [c for c in camera_ids if c not in self.cameras]
-            if missing:
-                raise InputError(f"{ours}: no camera {', '.join(missing)} (images exist for it)")
-            return
-        files = sorted(
-            p
-            for p in self._root.iterdir()
-            if p.is_file() and p.suffix.lower() in _INTRINSICS_SUFFIXES and p.name not in _NOT_INTRINSICS
-        )
-        for camera_id in camera_ids:
-            named = [p for p in files if (m := _CAMERA_PREFIX.match(p.name)) and m.group(1) == camera_id]
-            candidates = named or (files if len(camera_ids) == 1 else [])
-            if len(candidates) != 1:
-                found = ", ".join(p.name for p in files) or "none"
-                raise InputError(
-                    f"{self._root}: {'several' if candidates else 'no'} intrinsics files for {camera_id} "
-                    f"(cameras.yaml, or one OpenCV / ROS camera_info YAML per camera named {camera_id}...; "
-                    f"present: {found})"
-                )
-            self._intrinsics_files.append(candidates[0])
-            self.cameras[camera_id] = self._camera_file(camera_id, candidates[0])
+    def _image_size(self, camera_id: str) -> tuple[int, int]:
+        """(width, height) of a camera's first image, for intrinsics files that do not say."""
+        import cv2
 
-    def _camera_file(self, camera_id: str, path: Path) -> CameraModel:
-        data = read_bytes(path)
-        # OpenCV writes a YAML directive (%YAML:1.0 up to 4.x, %YAML 1.2 in 5) and tags PyYAML cannot read
-        if path.suffix.lower() == ".xml" or data.lstrip().startswith(b"%YAML") or b"!!opencv-matrix" in data:
-            return cameras_mod.camera_from_opencv(camera_id, path)
-        doc = yaml_codec.load(data, str(path))
-        if isinstance(doc.get("camera_matrix"), dict):
-            return cameras_mod.camera_from_ros_yaml(camera_id, doc, str(path))
-        raise InputError(
-            f"{path}: not intrinsics (expected OpenCV FileStorage, a ROS camera_info YAML or our "
-            "cameras.yaml)"
+        first = min((p for s, c, p in self._frames_list if c == camera_id), default=None, key=_natural)
+        if first is None:
+            raise InputError(f"{self._root}: no {camera_id} image to take the image size from")
+        image = cv2.imread(str(self._root / first), cv2.IMREAD_UNCHANGED)
+        if image is None:
+            raise InputError(f"{self._root / first}: cannot read the image to take its size")
+        return int(image.shape[1]), int(image.shape[0])
+
+    def _load_intrinsics(self, camera_ids: list[str]) -> None:
+        found, files = intrinsics_mod.find_intrinsics(
+            self._root,
+            camera_ids,
+            self._image_size,
+            option=self._intrinsics_option,
+            not_intrinsics=_NOT_INTRINSICS,
         )
+        self.cameras, self.rig, self._intrinsics_files = found.cameras, found.cam0_T_cam, files
+
+    def _read_visp(self) -> None:
+        pose_files = _visp_pose_files(self._root)
+        if not pose_files:
+            raise InputError(f"{self._root}: no ViSP pose files (<prefix>pose_fPe_<N>.yaml)")
+        folder = self._image_folder()
+        files = sorted(
+            (p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES),
+            key=lambda p: _natural(p.name),
+        )
+        images = [p for p in files if visp.IMAGE_FILE.match(p.name)]
+        if not images:
+            raise InputError(f"{folder}: no ViSP images (<prefix>image-<N>.png) beside the pose files")
+        others = [p.name for p in files if p not in images]
+        if others:
+            self.warnings.append(f"{folder}: not ViSP images, skipped: {', '.join(others[:5])}")
+        self._pose_file = self._root
+        vectors = np.stack([visp.read_pose_vector(p) for p in pose_files.values()])
+        stored = se3.make_T(se3.matrix_from_rotvec(vectors[:, 3:]), vectors[:, :3])
+        where = f"{self._root}/*pose_fPe_*.yaml"
+        self._pose_label = "*pose_fPe_*.yaml"
+        T = self._to_base_T_flange(stored, "m", where)
+        poses = {
+            n: (T[k], p.relative_to(self._root).as_posix()) for k, (n, p) in enumerate(pose_files.items())
+        }
+        self._pair_by_number({"cam0": images}, poses)
+        self._load_intrinsics(["cam0"])
+
+    def _read_matrices(self) -> None:
+        found = matrices.find_pose_files(self._root)
+        if found is None:
+            raise InputError(
+                f"{self._root}: no 4x4 pose text files (poses/pose_<N>.txt, or one file of several 4x4)"
+            )
+        images = self._image_files()
+        if found.single is not None:
+            self._pose_file = found.single
+            read = matrices.read_matrices(found.single)
+            self.notes.extend(f"{found.single}: {note}" for note in read.notes)
+            T = self._to_base_T_flange(read.T, None, str(found.single))
+            self._poses = np.arange(len(T), dtype=np.int64) * FRAME_SPACING_NS, T
+            name = found.single.relative_to(self._root).as_posix()
+            self._pose_sources = {int(s): f"{name} [{i}]" for i, s in enumerate(self._poses[0])}
+            self._pair_by_order(images, None, found.single.name)
+        else:
+            self._pose_file = found.folder
+            paths = list(found.numbered.values())
+            stored = []
+            for path in paths:
+                read = matrices.read_matrices(path)
+                self.notes.extend(f"{path}: {note}" for note in read.notes)
+                stored.append(read.T[0])
+            where = f"{found.folder}/{found.pattern}"
+            self._pose_label = (found.folder / found.pattern).relative_to(self._root).as_posix()
+            T = self._to_base_T_flange(np.stack(stored), None, where)
+            poses = {
+                n: (T[k], p.relative_to(self._root).as_posix())
+                for k, (n, p) in enumerate(found.numbered.items())
+            }
+            self._pair_by_number(images, poses)
+        self._load_intrinsics(list(images))
 
     def _read_generic(self) -> None:
         images = self._image_files()
-        self._load_intrinsics(list(images))
         for name in ("poses.yaml", "poses.csv"):
             if (self._root / name).is_file():
                 self._pose_file = self._root / name
                 break
-        counts = {camera_id: len(files) for camera_id, files in images.items()}
-        stamps = None
-        if self._pose_file is not None:
-            self._poses = self._read_poses()
-            stamps = self._poses[0]
-            mismatched = {c: n for c, n in counts.items() if n != stamps.size}
-            if mismatched:
-                listed = ", ".join(f"{n} of {c}" for c, n in mismatched.items())
-                raise InputError(
-                    f"{self._root}: {listed} images but {stamps.size} poses in {self._pose_file.name}; "
-                    "images pair with poses by order, one pose per image"
-                )
-        for camera_id, files in images.items():
-            for i, path in enumerate(files):
-                stamp = int(stamps[i]) if stamps is not None else i * FRAME_SPACING_NS
-                self._frames_list.append((stamp, camera_id, path.relative_to(self._root).as_posix()))
-
-    # --- poses -------------------------------------------------------------------------------
-
-    def _read_poses(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(stamps_ns (M,), base_T_flange (M, 4, 4))`` of the pose file, metres."""
-        assert self._pose_file is not None
-        if self._pose_file.suffix.lower() == ".csv":
-            return self._read_csv(self._pose_file)
-        return self._read_pose_yaml(self._pose_file)
-
-    def _read_pose_yaml(self, path: Path) -> tuple[np.ndarray, np.ndarray]:
-        doc = _load_yaml(path)
-        self._file_frames = (str(doc.get("base_frame", "base")), str(doc.get("flange_frame", "flange")))
-        entries = doc.get("poses")
-        if not isinstance(entries, list) or not entries:
-            raise InputError(f"{path}: expected a non-empty list under 'poses'")
-        stamps: list[int] = []
-        if "format" in doc:
-            rows = []
-            for i, entry in enumerate(entries):
-                values = entry.get("values") if isinstance(entry, dict) else entry
-                rows.append(_numbers(values if isinstance(values, list) else [values], f"{path}: poses[{i}]"))
-                if isinstance(entry, dict) and "stamp_ns" in entry:
-                    stamps.append(entry["stamp_ns"])
-            T = _controller_poses(np.array(rows, dtype=float), doc["format"], str(path))
-        else:
-            mats = []
-            for i, entry in enumerate(entries):
-                where = f"{path}: poses[{i}]"
-                if not isinstance(entry, dict) or "base_T_flange" not in entry:
-                    raise InputError(
-                        f"{where}: expected base_T_flange (or a 'format' key for controller rows)"
+        if self._pose_file is None:
+            for camera_id, files in images.items():
+                for i, path in enumerate(files):
+                    self._frames_list.append(
+                        (i * FRAME_SPACING_NS, camera_id, path.relative_to(self._root).as_posix())
                     )
-                mats.append(model.pose_from_dict(entry["base_T_flange"], f"{where}.base_T_flange"))
-                if "stamp_ns" in entry:
-                    stamps.append(entry["stamp_ns"])
-            T = np.array(mats)
-        return self._stamps(stamps, len(T), path), T
-
-    def _read_csv(self, path: Path) -> tuple[np.ndarray, np.ndarray]:
-        text = read_bytes(path).decode("utf-8-sig")
-        rows = [row for row in csv.reader(io.StringIO(text)) if any(cell.strip() for cell in row)]
-        if not rows:
-            raise InputError(f"{path}: no rows")
-        first = [cell.strip() for cell in rows[0]]
-        has_header = any(not re.fullmatch(r"[-+0-9.eE]+", cell) for cell in first)
-        body = rows[1:] if has_header else rows
-        table = np.array([_numbers(row, f"{path}: row {i + 1 + has_header}") for i, row in enumerate(body)])
-        if table.size == 0:
-            raise InputError(f"{path}: no pose rows")
-        pose_format = self._pose_format
-        stamps: list = []
-        if has_header:
-            header = [cell.lower() for cell in first]
-            if pose_format is None:
-                pose_format = _preset_from_header(header, str(path))
-            preset = pose_format.get("preset", "generic") if isinstance(pose_format, dict) else pose_format
-            columns = PRESETS[preset].columns if preset in PRESETS else GENERIC_COLUMNS
-            missing = [c for c in columns if c not in header]
-            if missing:
-                raise InputError(f"{path}: header lacks {', '.join(missing)} for pose format {preset}")
-            values = table[:, [header.index(c) for c in columns]]
-            for name, scale in _STAMP_COLUMNS.items():
-                if name in header:
-                    column = table[:, header.index(name)]
-                    # whole ns stay exact in float64 up to 2^53 ns (104 days); time_s is rounded to ns
-                    stamps = [int(round(v * scale)) for v in column]
-                    break
+            self.timing_known = False
         else:
-            if pose_format is None:
-                raise InputError(f"{path}: no header row to tell the pose format from; pass --pose-format")
-            values = table
-        T = _controller_poses(values, pose_format, str(path))
-        return self._stamps(stamps, len(T), path), T
-
-    @staticmethod
-    def _stamps(stamps: list, count: int, path: Path) -> np.ndarray:
-        if not stamps:
-            return np.arange(count, dtype=np.int64) * FRAME_SPACING_NS
-        if len(stamps) != count or not all(
-            isinstance(s, int | np.integer) and not isinstance(s, bool) for s in stamps
-        ):
-            raise InputError(f"{path}: give every pose an integer stamp_ns, or none")
-        return np.asarray(stamps, dtype=np.int64)
+            if self._pose_file.suffix.lower() == ".csv":
+                table = posefiles.read_pose_csv(self._pose_file, self._pose_format)
+            else:
+                table = posefiles.read_pose_yaml(self._pose_file)
+            self._file_frames = table.frames
+            T = self._to_base_T_flange(table.T, table.unit, str(self._pose_file))
+            stamps = table.stamps_ns
+            times = np.asarray(stamps if stamps is not None else np.arange(len(T)) * FRAME_SPACING_NS)
+            self._poses = times.astype(np.int64), T
+            if stamps is None:
+                self._pose_sources = {int(s): f"{self._pose_file.name} [{i}]" for i, s in enumerate(times)}
+            self._pair_by_order(images, stamps, self._pose_file.name)
+        self._load_intrinsics(list(images))
 
     # --- the interface -----------------------------------------------------------------------
 
@@ -364,7 +437,13 @@ class FolderRecording(Recording):
         out = {f"images/{camera_id}": "image files" for camera_id in self.cameras}
         out.update({p.name: "intrinsics" for p in self._intrinsics_files})
         if self._pose_file is not None:
-            out[self._pose_file.name] = "robot poses"
+            out[self._pose_label or self._pose_file.name] = "robot poses"
+        return out
+
+    def frame_source(self, frame: ImageFrame) -> dict:
+        out = {"file": frame.topic}
+        if frame.stamp_ns in self._pose_sources:
+            out["robot_pose"] = self._pose_sources[frame.stamp_ns]
         return out
 
     def image_frames(self) -> Iterator[ImageFrame]:

@@ -1,4 +1,4 @@
-"""Image frames as read from a recording, and their decoding to pixels (recordings.md, "Images").
+"""Image frames as read from a recording, and their decoding to pixels (docs/recordings.md#images).
 
 A frame keeps its payload as stored (raw pixel rows, or a compressed file) and
 decodes on demand, so a reader can stream frames without holding pixels, and a

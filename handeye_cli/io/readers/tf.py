@@ -3,7 +3,7 @@
 Every link is ``parent_T_child`` (``TransformStamped``, ``FrameTransform``),
 keyed by its child, since tf gives each frame one parent. A dynamic link is a
 time series; a look-up interpolates it at the query stamps, rotation by SLERP
-and translation linearly (recordings.md, "tf"), and refuses to extrapolate, as
+and translation linearly (docs/recordings.md#tf), and refuses to extrapolate, as
 tf2 does. Static links (``/tf_static``, ``--static-tf``) hold at every stamp.
 A chain between two frames goes up from each to their nearest common ancestor.
 """

@@ -1,0 +1,92 @@
+"""`evaluate` against `solve` on the same 30 poses: the must-hold "evaluate with defaults <= 5x solve".
+
+Both stages run in this process on a pose set simulated from the sample
+scenario eih_arm6_stereo (two cameras, corners, the scenario's noise), with
+their default options, as the CLI would run them less reading and writing
+files: `solve` refines on the corners; `evaluate` measures, cross-validates
+(leave-one-out), draws the error-against-poses curve, renders the Markdown
+and draws the three plots. The same on the pose pairs alone (no corners).
+``python bench/bench_evaluate.py --exact`` also times the exact refits
+(every fold re-solved: minutes).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+#: Poses of the benchmark (the must-hold's number).
+N_POSES = 30
+
+
+def _poseset(n: int, seed: int = 0) -> dict:
+    from handeye_cli.io.artefact import read_artefact
+    from handeye_cli.stages import simulate as sim_stage
+
+    doc = read_artefact(ROOT / "sample_data/eih_arm6_stereo/scenario.yaml", "scenario")
+    doc["robot"] = {**doc["robot"], "n_poses": n}
+    return sim_stage.poseset_doc(sim_stage.run(doc, source="eih_arm6_stereo", seed=seed), {})
+
+
+def _pose_pairs(doc: dict) -> dict:
+    """The pose set without corners: what a pose-pair table gives."""
+    frames = [
+        {**f, "observations": [{"camera_id": "cam0", "cam_T_target": f["observations"][0]["cam_T_target"]}]}
+        for f in doc["frames"]
+    ]
+    return {k: v for k, v in doc.items() if k not in ("object_points_m", "cameras")} | {"frames": frames}
+
+
+def _timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def time_solve_and_evaluate(doc: dict, refit: str = "linearised") -> tuple[float, float]:
+    """Wall time (s) of `solve` with defaults, and of `evaluate` with defaults on its calibration."""
+    from handeye_cli.io.plots import report_figures
+    from handeye_cli.stages import evaluate as ev_stage
+    from handeye_cli.stages import evaluate_report
+    from handeye_cli.stages import solve as solve_stage
+
+    calib, t_solve = _timed(
+        lambda: solve_stage.run(doc, source="poses", options=solve_stage.SolveOptions(), provenance={})
+    )
+    calib["provenance"] = {"parameters": {}}
+
+    def evaluate():
+        result = ev_stage.run(
+            calib, doc, names={"calibration": "calib", "poses": "poses"},
+            options=ev_stage.EvaluateOptions(refit=refit), provenance={},
+            plots=("residuals.png", "convergence.png", "scene.png"),
+        )  # fmt: skip
+        evaluate_report.markdown(result.report, {})
+        report_figures(result.report, result.scene)
+
+    _, t_eval = _timed(evaluate)
+    return t_solve, t_eval
+
+
+def bench_evaluate(exact: bool = False) -> None:
+    """Print solve and evaluate times, defaults, 30 poses (with corners, and pose pairs only)."""
+    import matplotlib  # noqa: F401  (imported once here, so that neither timing pays for it)
+
+    doc = _poseset(N_POSES)
+    print(f"## evaluate vs solve, {N_POSES} poses (sample scenario eih_arm6_stereo), default options\n")
+    print("| input | refits | solve (s) | evaluate (s) | evaluate / solve |\n|---|---|---|---|---|")
+    cases = [("corners, 2 cameras", doc, "linearised"), ("pose pairs only", _pose_pairs(doc), "linearised")]
+    if exact:
+        cases.append(("corners, 2 cameras", doc, "exact"))
+    for name, d, refit in cases:
+        t_solve, t_eval = time_solve_and_evaluate(d, refit)
+        print(f"| {name} | {refit} | {t_solve:.2f} | {t_eval:.2f} | {t_eval / t_solve:.1f} |")
+    print()
+
+
+if __name__ == "__main__":
+    bench_evaluate(exact="--exact" in sys.argv[1:])

@@ -1,0 +1,108 @@
+"""Which frame pairs form the motions: every pair for small sets, a bounded well-conditioned set for large.
+
+Every pair of N frames is ``N (N - 1) / 2`` motions: 4,950 at 100 frames, 4.5
+million at 3,000, and each motion costs a 12 x 12 block of the stacked system
+(docs/solvers.md#kronecker-vectorisation). Past :data:`ALL_PAIRS_MAX_FRAMES` frames each
+frame is paired instead with a few others (:data:`PAIRS_PER_FRAME`, fewer when
+the total would pass :data:`MAX_PAIRS`, never fewer than one), chosen among
+candidates at power-of-two strides in the given order and at seeded random
+offsets: the pairs that rotate most (up to :data:`MAX_GOOD_ANGLE_DEG`; near a
+half turn the axis loses its sign) about axes the frame's other pairs do not
+already cover. Memory and time are then linear in N.
+
+This module needs only numpy and :mod:`handeye_cli.core.motions`, so the
+solvers may import it too (lazily: ``handeye_cli.core.filter`` imports
+``handeye_cli.core.solve``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from handeye_cli.core import se3
+from handeye_cli.core.motions import pair_indices
+from handeye_cli.model import Configuration
+
+#: Sets of up to this many frames use every pair (4,950 motions at 100 frames).
+ALL_PAIRS_MAX_FRAMES = 100
+#: Larger sets: the motions each frame takes part in as the first of its pairs, at most.
+PAIRS_PER_FRAME = 10
+#: ... and at most this many motions in all (each frame keeps at least one pair).
+MAX_PAIRS = 50_000
+#: Random candidates per frame, besides the power-of-two strides.
+RANDOM_CANDIDATES = 16
+#: Rotations beyond this are near a half turn, where the axis sign is lost: they rank last (deg).
+MAX_GOOD_ANGLE_DEG = 170.0
+#: A candidate whose axis is parallel to the frame's pairs so far still counts this much (4-DOF sets).
+MIN_AXIS_WEIGHT = 0.1
+
+
+def motion_pairs(
+    base_T_flange: np.ndarray,
+    configuration: Configuration,
+    *,
+    per_frame: int | None = None,
+    seed: int = 0,
+) -> np.ndarray:
+    """Frame pairs ``(i, j)``, ``i < j``, sorted as ``pairs="all"`` sorts them; every pair for small sets.
+
+    Parameters
+    ----------
+    base_T_flange : ndarray, shape (N, 4, 4)
+        Flange in base per frame (only the rotations are used).
+    configuration : Configuration
+        ``eye_in_hand`` (motion axes in the flange frame) or ``eye_to_hand`` (in base).
+    per_frame : int, optional
+        Pairs chosen per frame; default ``min(PAIRS_PER_FRAME, MAX_PAIRS // N)``, at least 1.
+        Given, it applies whatever N is (no all-pairs shortcut).
+    seed : int
+        Seed of the random candidates (the choice is deterministic for a given set and seed).
+
+    Returns
+    -------
+    ndarray, shape (M, 2), int
+        ``M = N (N - 1) / 2`` up to ``ALL_PAIRS_MAX_FRAMES`` frames, else at most ``k N``.
+    """
+    R = np.asarray(base_T_flange, dtype=float)[:, :3, :3]
+    n = R.shape[0]
+    if n < 2:
+        return np.zeros((0, 2), dtype=int)
+    if per_frame is None:
+        if n <= ALL_PAIRS_MAX_FRAMES:
+            return pair_indices(n, "all")
+        per_frame = int(np.clip(MAX_PAIRS // n, 1, PAIRS_PER_FRAME))
+    strides = 2 ** np.arange(int(np.floor(np.log2(n - 1))) + 1)
+    rng = np.random.default_rng(seed)
+    offsets = np.concatenate(
+        [np.broadcast_to(strides, (n, strides.size)), rng.integers(1, n, size=(n, RANDOM_CANDIDATES))], axis=1
+    )
+    rows = np.arange(n)
+    cand = (rows[:, None] + offsets) % n  # (N, c), never the frame itself
+    c = cand.shape[1]
+    quality = np.empty((n, c))
+    axes = np.empty((n, c, 3))
+    eye_in_hand = Configuration(configuration) is Configuration.eye_in_hand
+    for k in range(c):  # one column at a time: memory O(N)
+        Ri, Rj = R, R[cand[:, k]]
+        # the robot motion's rotation (docs/frames.md): R_j^T R_i (flange) or R_j R_i^T (base)
+        rel = np.swapaxes(Rj, 1, 2) @ Ri if eye_in_hand else Rj @ np.swapaxes(Ri, 1, 2)
+        r = se3.rotvec_from_matrix(rel)
+        angle = np.linalg.norm(r, axis=-1)
+        axes[:, k] = r / np.where(angle > 0, angle, 1.0)[:, None]
+        q = np.sin(angle / 2.0)
+        quality[:, k] = np.where(angle <= np.radians(MAX_GOOD_ANGLE_DEG), q, MIN_AXIS_WEIGHT * q)
+    separation = np.ones((n, c))
+    taken = np.zeros((n, c), dtype=bool)
+    picked = []
+    for _ in range(min(per_frame, c)):
+        score = np.where(taken, -1.0, quality * np.maximum(separation, MIN_AXIS_WEIGHT))
+        best = np.argmax(score, axis=1)
+        taken[rows, best] = True
+        picked.append(cand[rows, best])
+        w = axes[rows, best]  # (N, 3)
+        sin_between = np.sqrt(np.clip(1.0 - np.einsum("nci,ni->nc", axes, w) ** 2, 0.0, 1.0))
+        separation = np.minimum(separation, sin_between)
+    j = np.stack(picked, axis=1)
+    i = np.broadcast_to(rows[:, None], j.shape)
+    idx = np.stack([np.minimum(i, j).ravel(), np.maximum(i, j).ravel()], axis=-1)
+    return np.unique(idx, axis=0).astype(int)

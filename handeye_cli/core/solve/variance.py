@@ -1,0 +1,241 @@
+"""Variance-component estimation and robust weights for the refinements (docs/solvers.md#variance-component-estimation).
+
+A weighted least-squares problem whose residual rows fall into groups of one
+unknown scale each (the corners of one camera, the robot's rotations, the
+robot's translations) is only a maximum-likelihood estimate, and its
+``inv(J^T J)`` only the right covariance, when every group is whitened by its
+true 1-sigma. The stated accuracies are guesses, usually optimistic for a
+robot; these functions estimate them from the residuals instead
+(Foerstner's / Helmert's variance-component estimation):
+
+    sigma_g^2  <-  sigma_g^2 * Omega_g / r_g,
+
+with ``Omega_g`` the sum of squares of group g's whitened residuals at the
+solution and ``r_g = n_g - trace(H_gg)`` its redundancy, the part of the hat
+matrix ``H = J inv(J^T J) J^T`` on the group's rows, computed without H as
+``n_g - sum(inv(J^T J) * J_g^T J_g)``. The redundancies of all groups add up to
+the problem's degrees of freedom (rows minus parameters). Solve, update,
+solve again until the sigmas settle (:func:`estimate_components`).
+
+A group whose redundancy is tiny (the data do not check it: a robot far more
+accurate than the camera) keeps its stated sigma; the result says so.
+
+The robust side: :func:`robust_residual` turns whitened residuals ``r`` into
+``f sign(r) sqrt(rho((r / f)^2))``, whose half sum of squares is the robust
+cost, and :func:`mad_sigma` gives the data's own scale of whitened residuals.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+#: A group whose redundancy is below this (rows' worth) is not checked by the data: its sigma stays given.
+MIN_REDUNDANCY = 0.5
+#: Relative change of every sigma below which the iteration stops (a tenth of the statistical
+#: spread of a sigma estimated from 5000 redundant rows).
+VCE_RTOL = 1e-2
+#: At most this many solve-update rounds.
+VCE_MAX_ITERATIONS = 30
+#: Largest power of the variance ratio in one update (see :func:`estimate_components`).
+MAX_NEWTON_POWER = 4.0
+#: The Newton step is taken when the variance ratio is within this factor of 1.
+NEWTON_RANGE = 1.5
+#: 1.4826 MAD is the 1-sigma of a Gaussian.
+MAD_TO_SIGMA = 1.482602218505602
+
+
+@dataclass(frozen=True)
+class ComponentEstimate:
+    """Outcome of :func:`estimate_components`.
+
+    Attributes
+    ----------
+    sigmas : dict of str to float
+        Final 1-sigma per group, in the group's own unit.
+    given : dict of str to float
+        The stated (start) 1-sigma per group.
+    redundancy : dict of str to float
+        ``r_g`` at the final solution (rows' worth of checking per group).
+    estimated : dict of str to bool
+        Whether the group's sigma came from the data (False: redundancy below
+        ``MIN_REDUNDANCY``, or the group was held fixed).
+    iterations : int
+        Solve-update rounds.
+    converged : bool
+        Whether every sigma settled to ``VCE_RTOL``.
+    """
+
+    sigmas: dict
+    given: dict
+    redundancy: dict
+    estimated: dict
+    iterations: int
+    converged: bool
+
+
+def group_redundancy(J, cov: np.ndarray, groups: Mapping[str, np.ndarray]) -> dict[str, float]:
+    """``r_g = n_g - trace(J_g inv(J^T J) J_g^T)`` per group of rows.
+
+    Parameters
+    ----------
+    J : ndarray or scipy sparse matrix, shape (m, n)
+        Jacobian of the whitened residuals at the solution.
+    cov : ndarray, shape (n, n)
+        ``inv(J^T J)``.
+    groups : mapping of str to ndarray of int
+        Row indices of each group.
+
+    Returns
+    -------
+    dict of str to float
+        Redundancy per group.
+    """
+    out = {}
+    for name, rows in groups.items():
+        Jg = J[rows]
+        N = Jg.T @ Jg
+        N = N.toarray() if hasattr(N, "toarray") else np.asarray(N)
+        out[name] = float(len(rows) - np.sum(cov * N))
+    return out
+
+
+def estimate_components(
+    solve_once: Callable[[dict], tuple[np.ndarray, object, np.ndarray, object]],
+    groups: Mapping[str, np.ndarray],
+    given: Mapping[str, float],
+    *,
+    fixed: Sequence[str] = (),
+    floors: Mapping[str, float] | None = None,
+    settled: Callable[[object, object], bool] | None = None,
+    max_iterations: int = VCE_MAX_ITERATIONS,
+    rtol: float = VCE_RTOL,
+) -> tuple[ComponentEstimate, object]:
+    """Iterate solve and ``sigma_g^2 <- sigma_g^2 Omega_g / r_g`` until the sigmas settle.
+
+    Parameters
+    ----------
+    solve_once : callable
+        ``solve_once(sigmas) -> (whitened residual (m,), J (m, n), cov (n, n), state)``
+        solves the problem with the group sigmas given (warm-starting itself
+        from its previous solution is its own business) and returns the
+        residual whitened by those sigmas, its Jacobian, ``inv(J^T J)`` and any
+        state the caller wants back (returned from the last round).
+    groups : mapping of str to ndarray of int
+        Row indices of each group in the residual.
+    given : mapping of str to float
+        Stated 1-sigma per group: the start, and the value kept where the
+        data cannot check it.
+    fixed : sequence of str
+        Groups never estimated.
+    floors : mapping of str to float, optional
+        Smallest sigma per group (noise-free data would otherwise whiten by zero).
+    settled : callable, optional
+        ``settled(previous_state, state)``: True when the quantities of interest
+        no longer move between rounds (a group whose sigma still drifts, e.g.
+        a robot far better than the camera running towards 0, then no longer
+        matters); also stops the iteration.
+
+    Returns
+    -------
+    (ComponentEstimate, state)
+        The estimate and the last round's state.
+    """
+    floors = dict(floors or {})
+    sigmas = {g: float(given[g]) for g in groups}
+    converged = False
+    state = None
+    iterations = 0
+    estimated = {g: False for g in groups}
+    frozen: set[str] = set()
+    redundancy: dict[str, float] = {}
+    for iterations in range(1, max_iterations + 1):  # noqa: B007 (the count is reported)
+        previous = state
+        r, J, cov, state = solve_once(dict(sigmas))
+        if settled is not None and previous is not None and settled(previous, state):
+            converged = True
+            break
+        redundancy = group_redundancy(J, cov, groups)
+        new = dict(sigmas)
+        for g, rows in groups.items():
+            if g in fixed or g in frozen or redundancy[g] < MIN_REDUNDANCY:
+                # not checked by the data (any more): keep the sigma of the last round that was; a
+                # group that drops out is frozen, else it would flip in and out of the estimate
+                if g not in fixed and estimated[g]:
+                    frozen.add(g)
+                estimated[g] = False
+                continue
+            omega = float(np.sum(r[rows] ** 2))
+            # Foerstner's step sigma^2 * Omega / r converges at the rate 1 - r / n (the share of the
+            # group's rows that its own prior determines); raising the ratio to n / r would be the
+            # Newton step of that fixed point in log sigma^2 for one group alone, but the groups are
+            # coupled (a robot rotation moves the board like a translation) and it oscillates: half
+            # of it (measured: 1 % in 4 to 6 rounds), and only near the fixed point
+            ratio = omega / redundancy[g]
+            near = 1.0 / NEWTON_RANGE < ratio < NEWTON_RANGE
+            power = min(0.5 * (1.0 + len(rows) / redundancy[g]), MAX_NEWTON_POWER) if near else 1.0
+            new[g] = max(sigmas[g] * ratio ** (0.5 * power), floors.get(g, 0.0))
+            estimated[g] = True
+        change = max(abs(new[g] / sigmas[g] - 1.0) for g in groups)
+        sigmas = new
+        if change < rtol:
+            converged = True
+            break
+    else:
+        # the last update was not solved with: solve once more so that the state matches the sigmas
+        r, J, cov, state = solve_once(dict(sigmas))
+        redundancy = group_redundancy(J, cov, groups)
+    return (
+        ComponentEstimate(
+            sigmas=sigmas,
+            given={g: float(given[g]) for g in groups},
+            redundancy=redundancy,
+            estimated=estimated,
+            iterations=iterations,
+            converged=converged,
+        ),
+        state,
+    )
+
+
+def single_thread_blas():
+    """A context holding BLAS to one thread (threadpoolctl, when installed): the refinements' small dense
+    products and inverses run slower on several threads than on one, and the machine is shared."""
+    import contextlib
+
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl comes with scikit-learn, not with scipy
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def mad_sigma(r: np.ndarray) -> float:
+    """Robust 1-sigma of residuals: 1.4826 times the median absolute value (their centre is 0)."""
+    r = np.asarray(r, dtype=float).ravel()
+    return float(MAD_TO_SIGMA * np.median(np.abs(r))) if r.size else float("nan")
+
+
+def rho(z: np.ndarray, loss: str) -> np.ndarray:
+    """Robust loss ``rho(z)`` of ``z = (r / f_scale)^2``, scipy's definitions."""
+    if loss == "linear":
+        return z
+    if loss == "soft_l1":
+        return 2.0 * (np.sqrt(1.0 + z) - 1.0)
+    if loss == "huber":
+        return np.where(z <= 1.0, z, 2.0 * np.sqrt(z) - 1.0)
+    return np.log1p(z)
+
+
+def robust_residual(r: np.ndarray, loss: str, f_scale: float) -> np.ndarray:
+    """``f sign(r) sqrt(rho((r / f)^2))``: residuals whose half sum of squares is the robust cost."""
+    if loss == "linear":
+        return r
+    return f_scale * np.sign(r) * np.sqrt(rho((r / f_scale) ** 2, loss))
+
+
+def robust_cost(r: np.ndarray, loss: str, f_scale: float) -> float:
+    """``0.5 f_scale^2 sum rho((r / f_scale)^2)``, the cost scipy reports."""
+    return float(0.5 * f_scale**2 * np.sum(rho((r / f_scale) ** 2, loss)))

@@ -1,0 +1,290 @@
+"""Refits of a calibration on subsets of its poses: the cross-validation and the error-against-poses curve.
+
+Two ways to refit (``--refit``):
+
+* ``linearised`` (default): a refined calibration's folds are one Gauss-Newton
+  step from the full solution, each pose's robot correction eliminated
+  (:mod:`handeye_cli.core.influence`, docs/errors.md#linearised-refits): the normal equations are built once,
+  so every fold costs a 12x12 solve. A calibration of a closed-form solver
+  (no refinement) is re-solved on each subset, which costs little; so is one
+  whose refinement the linearisation does not model (a robust loss, a
+  systematic robot model).
+* ``exact``: every subset re-solved from scratch through
+  :func:`handeye_cli.stages.solve.run` with the calibration's own options.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from handeye_cli.convert import UNKNOWNS
+from handeye_cli.core import evaluate as ev
+from handeye_cli.core import influence
+from handeye_cli.core.solve import VerticalConstraint, loop_residuals, solve
+from handeye_cli.errors import HandeyeError, UnsolvableError
+from handeye_cli.model import pose_from_dict
+from handeye_cli.stages import solve as solve_stage
+from handeye_cli.stages.evaluate_measure import PoseData, measure, rms
+
+#: The ways to refit on a subset (``--refit``); the first is the default.
+REFITS = ("linearised", "exact")
+_HEIGHTS = ("target_height_m", "target_z_in_base_m", "camera_z_on_flange_m")
+#: A calibration off the linearised model's optimum by more than this many sigmas is first moved there.
+RECENTRE_SIGMA = 0.01
+#: At most this many such moves (each relinearises).
+RECENTRE_ITERATIONS = 3
+
+
+@dataclass(frozen=True, eq=False)
+class Refitter:
+    """How subsets are solved: ``fit(positions)`` gives X, Y and the RMS loop residual on those poses.
+
+    ``fit`` raises :class:`handeye_cli.errors.HandeyeError` when the subset cannot be solved.
+    """
+
+    method: str  # "linearised" or "exact"
+    reason: str  # why, in words, for the report
+    fit: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, float, float]]
+
+    def describe(self) -> dict:
+        return {"method": self.method, "reason": self.reason}
+
+
+def solve_subset(
+    doc: dict, data: PoseData, positions, options: solve_stage.SolveOptions, source: str
+) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Solve on the poses at ``positions`` (of ``data.arrays``); X, Y and the calibration document."""
+    keep = {data.arrays.indices[int(i)] for i in positions}
+    sub = {**doc, "frames": [f for f in doc["frames"] if f["index"] in keep]}
+    calib = solve_stage.run(sub, source=source, options=options, provenance={})
+    x_key, y_key = UNKNOWNS[data.arrays.configuration]
+    return pose_from_dict(calib[x_key], x_key), pose_from_dict(calib[y_key], y_key), calib
+
+
+def resolved_with(options: solve_stage.SolveOptions) -> dict:
+    return {"solver": options.solver, "refine": bool(options.refine)}
+
+
+def _exact(
+    doc: dict, data: PoseData, options: solve_stage.SolveOptions, source: str, reason: str
+) -> Refitter:
+    def fit(positions):
+        X, Y, calib = solve_subset(doc, data, positions, options, source)
+        d = calib["diagnostics"]
+        return X, Y, d["loop_rot_rms_deg"], d["loop_trans_rms_mm"]
+
+    return Refitter("exact", reason, fit)
+
+
+def _closed_form(doc: dict, data: PoseData, options: solve_stage.SolveOptions, source: str) -> Refitter:
+    """Re-solve with the calibration's linear solver on the arrays (what `solve` runs, less its document)."""
+    a = data.arrays
+    merged, _ = solve_stage.merged_constraints(doc, options.constraints)
+    fields = {k: merged[k] for k in solve_stage.CONSTRAINT_OPTIONS if k in merged}
+    constraint = VerticalConstraint(**fields) if fields else None
+    dof = options.dof if options.dof is not None else doc.get("dof")
+
+    def fit(positions):
+        P, C = a.base_T_flange[positions], a.cam_T_target[positions]
+        try:
+            r = solve(
+                P,
+                C,
+                a.configuration,
+                solver=options.solver,
+                constraints=constraint,
+                dof=dof,
+                pairs=options.pairs,
+            )
+        except HandeyeError as err:  # as `solve` says it: naming the input
+            raise type(err)(f"{source}: {err}") from err
+        rot, trans = loop_residuals(r.X, r.Y, P, C, a.configuration)
+        return r.X, r.Y, rms(rot), rms(trans)
+
+    return Refitter("exact", "closed-form solver without refinement: re-solved, cheaply", fit)
+
+
+def _linear_model(doc: dict, data: PoseData, calibration: dict, options, X, Y):
+    """The refinement's model linearised at (X, Y) (:class:`influence.PoseBlocks`), or why not (str)."""
+    summary = (calibration.get("diagnostics") or {}).get("refinement") or {}
+    if options.loss != "linear":
+        return f"the refinement has the robust loss {options.loss!r}, which the linearisation does not model"
+    if options.systematic != "none":
+        return f"the refinement has the systematic robot model {options.systematic!r}"
+    a = data.arrays
+    dof = data.dof
+    if solve_stage.has_corners(doc):
+        sigma = summary.get("corner_sigma_px")
+        if sigma is None or not all(data.views):
+            return "the calibration states no corner sigma, or a pose has no corners"
+        # each camera's own sigma when the refinement estimated them (variance components)
+        noise = (calibration.get("uncertainty") or {}).get("noise") or {}
+        ids = {c.camera.camera_id for c in data.corners}
+        per_camera = {i: (noise.get(f"corner_sigma_px.{i}") or {}).get("estimate", sigma) for i in ids}
+        fn, rows = influence.corner_residuals(data.views, a.configuration, per_camera)
+    else:
+        cam_deg = summary.get("cam_sigma_deg", options.cam_sigma_deg)
+        cam_mm = summary.get("cam_sigma_mm", options.cam_sigma_mm)
+        if cam_deg is None or cam_mm is None:
+            # as `solve` takes it: the loop scatter less the robot's share (here at the calibration)
+            rot, trans = loop_residuals(X, Y, a.base_T_flange, a.cam_T_target, a.configuration)
+            robot_deg = summary.get("robot_sigma_deg", options.robot_sigma_deg)
+            robot_mm = summary.get("robot_sigma_mm", options.robot_sigma_mm)
+            cam_deg = cam_deg or max(np.sqrt(max(np.mean(rot**2) / 3.0 - robot_deg**2, 0.0)), 1e-3)
+            cam_mm = cam_mm or max(np.sqrt(max(np.mean(trans**2) / 3.0 - robot_mm**2, 0.0)), 1e-3)
+        fn, rows = influence.pose_pair_residuals(a.cam_T_target, a.configuration, cam_deg, cam_mm)
+    robot_mm = summary.get("robot_sigma_mm", options.robot_sigma_mm)
+    robot_deg = summary.get("robot_sigma_deg", options.robot_sigma_deg)
+    prior = None
+    if dof == 4:
+        merged, _ = solve_stage.merged_constraints(doc, options.constraints)
+        given = [k for k in _HEIGHTS if merged.get(k) is not None]
+        if not given or not merged.get("sigma_m"):
+            return "a 4-DOF calibration without a height and its sigma"
+        prior = influence.height_prior(given[0], merged[given[0]], merged["sigma_m"], a.base_T_flange[0])
+    sigma_xi = influence.robot_sigma(robot_mm, robot_deg, dof)
+    everything = np.ones((1, len(a.indices)), dtype=bool)
+    for _ in range(RECENTRE_ITERATIONS):
+        blocks = influence.pose_blocks(fn, rows, X, Y, a.base_T_flange, sigma_xi, dof=dof, prior_fn=prior)
+        step, ok = influence.subset_steps(blocks, everything)
+        if not ok[0]:
+            return "the linearised refinement is singular on all poses"
+        if influence.step_size_sigma(blocks, step[0]) <= RECENTRE_SIGMA:
+            break
+        # not this model's optimum (a calibration from elsewhere, or perturbed): linearise at the optimum
+        X, Y = influence.apply_step(X, Y, step[0])
+    return blocks, X, Y
+
+
+def refitter(
+    doc: dict,
+    data: PoseData,
+    calibration: dict,
+    X: np.ndarray,
+    Y: np.ndarray,
+    options: solve_stage.SolveOptions,
+    method: str,
+    source: str,
+) -> Refitter:
+    """The refits ``method`` asks for (:data:`REFITS`), falling back to exact where it must, saying why."""
+    if method == "exact":
+        return _exact(doc, data, options, source, "--refit exact: every subset re-solved from scratch")
+    if not options.refine:
+        return _closed_form(doc, data, options, source)
+    model = _linear_model(doc, data, calibration, options, X, Y)
+    if isinstance(model, str):
+        return _exact(doc, data, options, source, f"re-solved: {model}")
+    model, X0, Y0 = model
+    a = data.arrays
+    n = len(a.indices)
+
+    def fit(positions):
+        mask = np.zeros((1, n), dtype=bool)
+        mask[0, np.asarray(positions, dtype=int)] = True
+        steps, ok = influence.subset_steps(model, mask)
+        if not ok[0]:
+            raise UnsolvableError(
+                f"{len(positions)} poses leave a direction of X or Y unobserved (linearised refit)"
+            )
+        X_f, Y_f = influence.apply_step(X0, Y0, steps[0])
+        rot, trans = loop_residuals(
+            X_f, Y_f, a.base_T_flange[mask[0]], a.cam_T_target[mask[0]], a.configuration
+        )
+        return X_f, Y_f, rms(rot), rms(trans)
+
+    reason = (
+        "one Gauss-Newton step of the refinement from the full solution, robot corrections eliminated "
+        "(--refit exact re-solves)"
+    )
+    return Refitter("linearised", reason, fit)
+
+
+def cross_validation(
+    data: PoseData, X: np.ndarray, refit: Refitter, options: solve_stage.SolveOptions, cv: str, seed: int
+) -> tuple[dict, dict[int, dict]]:
+    """Held-out loop residuals per pose, the poses that stand out, and the folds' spread of X."""
+    scheme, k = ev.parse_cv(cv)
+    a = data.arrays
+    n = len(a.indices)
+    folds = ev.fold_indices(n, scheme, k, np.random.default_rng(seed))
+    held = {key: np.full(n, np.nan) for key in ("rot", "trans", "px", "train_rot", "train_trans")}
+    fold_rows, deviations = [], []
+    for f, out_of_fold in enumerate(folds):
+        row: dict = {"fold": f, "held_out": [a.indices[i] for i in out_of_fold]}
+        try:
+            X_f, Y_f, train_rot, train_trans = refit.fit(np.setdiff1d(np.arange(n), out_of_fold))
+        except HandeyeError as err:
+            fold_rows.append({**row, "refused": str(err)})
+            continue
+        m = measure(X_f, Y_f, data)
+        held["rot"][out_of_fold] = m["loop_rot_deg"][out_of_fold]
+        held["trans"][out_of_fold] = m["loop_trans_mm"][out_of_fold]
+        held["train_rot"][out_of_fold] = train_rot
+        held["train_trans"][out_of_fold] = train_trans
+        for i in out_of_fold:
+            if m.get("reproj_px") and m["reproj_px"][i] is not None:
+                held["px"][i] = m["reproj_px"][i]
+        deviations.append(ev.transform_error(X_f, X))
+        row.update({"train_rot_rms_deg": train_rot, "train_trans_rms_mm": train_trans})
+        fold_rows.append(row)
+    out: dict = {
+        "method": "leave-one-out" if scheme == "loo" else f"{k}-fold",
+        **({"seed": seed} if scheme == "kfold" else {}),
+        "resolved_with": resolved_with(options),
+        "refit": refit.describe(),
+    }
+    per_pose: dict[int, dict] = {}
+    ok = np.nonzero(~np.isnan(held["rot"]))[0]
+    if len(ok):
+        z = ev.held_out_z(held["rot"][ok], held["trans"][ok], held["train_rot"][ok], held["train_trans"][ok])
+        out["held_out_rot_rms_deg"] = rms(held["rot"][ok])
+        out["held_out_trans_rms_mm"] = rms(held["trans"][ok])
+        rot = np.array([e["rot_deg"] for e in deviations])
+        trans = np.array([e["trans_mm"] for e in deviations])
+        out["fold_deviation"] = {
+            "transform": UNKNOWNS[a.configuration][0],
+            "rot_rms_deg": rms(rot),
+            "rot_max_deg": float(rot.max()),
+            "trans_rms_mm": rms(trans),
+            "trans_max_mm": float(trans.max()),
+        }
+        out["outlier_z"] = ev.OUTLIER_Z
+        out["flagged"] = []
+        for i, zi in zip(ok, z, strict=True):
+            entry = {"held_out_rot_deg": float(held["rot"][i]), "held_out_trans_mm": float(held["trans"][i])}
+            if not np.isnan(held["px"][i]):
+                entry["held_out_reproj_rms_px"] = float(held["px"][i])
+            entry["held_out_z"] = float(zi)
+            per_pose[a.indices[i]] = entry
+            if zi > ev.OUTLIER_Z:
+                out["flagged"].append({"index": a.indices[i], **entry})
+    out["folds"] = fold_rows
+    return out, per_pose
+
+
+def convergence(data: PoseData, refit: Refitter, options: solve_stage.SolveOptions, seed: int) -> dict:
+    """Errors after solving on the first n poses of a seeded random order, for growing n."""
+    n = len(data.arrays.indices)
+    order = np.random.default_rng(seed).permutation(n)
+    rows = []
+    for size in ev.subset_sizes(n):
+        try:
+            X, Y, _, _ = refit.fit(order[:size])
+        except HandeyeError as err:
+            rows.append({"n_poses": size, "refused": str(err)})
+            continue
+        m = measure(X, Y, data)
+        row = {"n_poses": size, "loop_rot_rms_deg": rms(m["loop_rot_deg"])}
+        row["loop_trans_rms_mm"] = rms(m["loop_trans_mm"])
+        if "truth" in m:
+            row["error_vs_truth"] = m["truth"]
+        rows.append(row)
+    return {
+        "order": f"the first n poses of a random order (seed {seed}); loop residuals over all {n} poses",
+        "resolved_with": resolved_with(options),
+        "refit": refit.describe(),
+        "rows": rows,
+    }

@@ -1,0 +1,223 @@
+"""`handeye intrinsics`: the sample stereo session end to end, the output formats read back by our
+readers and by OpenCV with the same projections, and bad input refused."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from handeye_cli.core import se3
+from handeye_cli.core.intrinsics import IntrinsicsOptions, calibrate
+from handeye_cli.io import yaml_codec
+from handeye_cli.io.camera_files import encode_cameras, write_cameras
+from handeye_cli.io.readers.intrinsics import read_intrinsics
+from handeye_cli.stages.intrinsics import Outcome, camera_entries
+from tests.cli.conftest import run_cli
+from tests.core.test_intrinsics import H, W, synth_views
+
+SESSION = Path(__file__).resolve().parents[2] / "sample_data" / "eih_arm6_stereo" / "session"
+
+
+@pytest.fixture(scope="module")
+def calibrated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("intrinsics")
+    res = run_cli(
+        [
+            "intrinsics",
+            str(SESSION),
+            "-o",
+            str(out / "cameras.yaml"),
+            "--coverage",
+            str(out / "cov.png"),
+            "-j",
+            "1",
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    return out, res.stderr
+
+
+def test_sample_session_recovers_both_cameras_and_the_rig(calibrated):
+    out, log = calibrated
+    doc = yaml_codec.load((out / "cameras.yaml").read_bytes(), "cameras.yaml")
+    truth = yaml_codec.load((SESSION / "cameras.yaml").read_bytes(), "truth")
+    for cam, true in zip(doc["cameras"], truth["cameras"], strict=True):
+        K, Kt = np.asarray(cam["K"]), np.asarray(true["K"])
+        s = cam["sigma"]
+        sig = np.array([s["fx_px"], s["fy_px"], s["cx_px"], s["cy_px"]])
+        err = np.abs(K[[0, 1, 0, 1], [0, 1, 2, 2]] - Kt[[0, 1, 0, 1], [0, 1, 2, 2]])
+        assert np.all(err < 4 * sig), (cam["camera_id"], err, sig)
+        assert cam["rms_px"] < 0.1  # rendered corners: the detect stage measures ~0.02-0.03 px
+    rig = doc["cameras"][1]
+    t = np.asarray(rig["cam0_T_cam"]["translation_m"]) * 1e3
+    sigma_t = np.asarray(rig["cam0_T_cam_sigma"]["translation_mm"])
+    assert np.all(np.abs(t - [60.0, 0.0, 0.0]) < 4 * sigma_t + 1e-3)
+    assert "cam0_T_cam1" in log and "+-" in log
+    assert "warning: cam0: no corners in the image's" in log  # the sample's board never reaches the corners
+    assert (out / "cov.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_detect_takes_the_written_cameras_and_rig(calibrated, tmp_path):
+    out, _ = calibrated
+    det = tmp_path / "det.yaml"
+    res = run_cli(
+        ["detect", str(SESSION), "--intrinsics", str(out / "cameras.yaml"), "-o", str(det), "-j", "1"]
+    )
+    assert res.exit_code == 0, res.stderr
+    doc = yaml_codec.load(det.read_bytes(), "det")
+    ours = yaml_codec.load((out / "cameras.yaml").read_bytes(), "ours")
+    for got, want in zip(doc["cameras"], ours["cameras"], strict=True):
+        np.testing.assert_array_equal(got["K"], want["K"])
+        if "cam0_T_cam" in want:  # quaternion round trip: equal to rounding
+            for key in ("translation_m", "quat_xyzw"):
+                np.testing.assert_allclose(got["cam0_T_cam"][key], want["cam0_T_cam"][key], atol=1e-12)
+    # and the same corners again, from the detections artefact: the same calibration
+    # (detected with the new intrinsics, so the ChArUco corners move a little: within 2 sigma)
+    again = tmp_path / "cameras_again.yaml"
+    res = run_cli(["intrinsics", str(det), "-o", str(again), "-q"])
+    assert res.exit_code == 0, res.stderr
+    for got, want in zip(
+        yaml_codec.load(again.read_bytes(), "again")["cameras"], ours["cameras"], strict=True
+    ):
+        d = np.abs(np.asarray(got["K"]) - np.asarray(want["K"]))[[0, 1, 0, 1], [0, 1, 2, 2]]
+        s = want["sigma"]
+        assert np.all(d < 2 * np.array([s["fx_px"], s["fy_px"], s["cx_px"], s["cy_px"]]))
+
+
+def _entry(model: str, seed: int = 3) -> tuple[dict, object]:
+    views, _ = synth_views(model, seed)
+    res = calibrate(views, W, H, IntrinsicsOptions(model=model))
+    return camera_entries(Outcome(cameras={"cam0": res})), res
+
+
+@pytest.mark.parametrize(
+    ("model", "name"),
+    [
+        ("plumb_bob", "camera.yaml"),
+        ("plumb_bob", "camera.xml"),
+        ("rational_polynomial", "left_camera_info.yaml"),
+        ("equidistant", "fisheye.yaml"),
+        ("equidistant", "cameras.yaml"),
+    ],
+)
+def test_written_files_read_back_with_the_same_projections(tmp_path, model, name):
+    import cv2
+
+    entries, res = _entry(model)
+    fmt = "ours" if name.startswith("cameras") else "ros" if "camera_info" in name else "opencv"
+    (path,) = write_cameras(tmp_path / name, entries, fmt)
+    cam = read_intrinsics(path, "cam0", lambda c: (W, H)).cameras["cam0"]
+    assert cam.distortion_model == model and (cam.width_px, cam.height_px) == (W, H)
+    pts = se3.apply_T(se3.make_T(np.eye(3), [0.02, -0.03, 0.5]), views_points())
+    rvec = tvec = np.zeros(3)
+    if model == "equidistant":
+        want, _ = cv2.fisheye.projectPoints(pts.reshape(-1, 1, 3), rvec, tvec, res.K, res.dist)
+    else:
+        want, _ = cv2.projectPoints(pts, rvec, tvec, res.K, res.dist)
+    np.testing.assert_allclose(cam.project(pts), want.reshape(-1, 2), atol=1e-9)
+    if fmt == "opencv":
+        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+        np.testing.assert_array_equal(fs.getNode("camera_matrix").mat(), res.K)
+        np.testing.assert_array_equal(fs.getNode("distortion_coefficients").mat().ravel(), res.dist)
+        assert fs.getNode("rms_px").real() == pytest.approx(res.rms_px, rel=1e-15)
+        assert int(fs.getNode("image_width").real()) == W
+        fs.release()
+
+
+def views_points() -> np.ndarray:
+    g = np.stack(np.meshgrid(np.linspace(-0.2, 0.2, 7), np.linspace(-0.15, 0.15, 5)), -1).reshape(-1, 2)
+    return np.hstack([g, np.zeros((len(g), 1))])
+
+
+def test_thin_prism_has_no_ros_form_and_bad_suffix_is_refused(tmp_path):
+    from handeye_cli.errors import InputError
+
+    entries, _ = _entry("thin_prism")
+    with pytest.raises(InputError, match="no ROS camera_info name"):
+        encode_cameras(tmp_path / "x_camera_info.yaml", entries, "ros")
+    # OpenCV FileStorage carries its 12 coefficients
+    files = encode_cameras(tmp_path / "tp.yaml", entries, "opencv")
+    assert b"cols: 12" in next(iter(files.values()))
+    res = run_cli(["intrinsics", str(SESSION), "-o", str(tmp_path / "cam.txt")])
+    assert res.exit_code == 2 and "must end in" in res.stderr
+    assert not (tmp_path / "cam.txt").exists()
+    res = run_cli(["intrinsics", str(SESSION), "-o", str(tmp_path / "c.yaml"), "--fix", "k9"])
+    assert res.exit_code == 2 and "k9" in res.stderr
+
+
+def test_select_chooses_n_views_per_camera(tmp_path):
+    # a detections artefact is a source too (no image decoding): write one with detect, then --select 6
+    det = tmp_path / "det.yaml"
+    assert run_cli(["detect", str(SESSION), "-o", str(det), "-j", "1", "-q"]).exit_code == 0
+    out = tmp_path / "cameras_sel.yaml"
+    res = run_cli(["intrinsics", str(det), "-o", str(out), "--select", "6", "--keep-outliers"])
+    assert res.exit_code == 0, res.stderr
+    assert "cam0: --select chose 6 of 15 views" in res.stderr
+    assert all(c["n_views"] == 6 for c in yaml_codec.load(out.read_bytes(), "sel")["cameras"])
+    res = run_cli(["intrinsics", str(det), "-o", str(tmp_path / "c2.yaml"), "--select", "2"])
+    assert res.exit_code == 2 and "--select 2" in res.stderr
+
+
+@pytest.mark.slow
+def test_doosan_real_session_agrees_with_its_own_intrinsics(tmp_path):
+    """12 s: 29 real ChArUco images; the lab's camera_intrinsics.npz is the reference (PROVENANCE.md)."""
+    import cv2
+
+    from tests.real_data import require
+
+    folder = require("doosan-charuco-eye-in-hand")
+    board = tmp_path / "board.yaml"  # PROVENANCE.md: ChArUco 7x5 squares, 30 mm, 22 mm markers, DICT_4X4_50
+    board.write_text(
+        "type: charuco\nsquares_x: 7\nsquares_y: 5\nsquare_mm: 30.0\nmarker_mm: 22.0\ndictionary: DICT_4X4_50\n"
+    )
+    out = tmp_path / "doosan.yaml"
+    res = run_cli(["intrinsics", str(folder), "--board", str(board), "-o", str(out), "-j", "1"])
+    assert res.exit_code == 0, res.stderr
+    fs = cv2.FileStorage(str(out), cv2.FILE_STORAGE_READ)
+    K = fs.getNode("camera_matrix").mat()
+    sigma = np.array([fs.getNode(f"sigma_{n}_px").real() for n in ("fx", "fy", "cx", "cy")])
+    assert 0.3 < fs.getNode("rms_px").real() < 1.5  # real corners: measured 0.74 px
+    fs.release()
+    with np.load(folder / "camera_intrinsics.npz") as z:
+        ref = z["cameraMatrix"]
+    diff = np.abs(K - ref)[[0, 1, 0, 1], [0, 1, 2, 2]]
+    assert np.all(diff < 3 * sigma), (
+        diff,
+        sigma,
+    )  # measured: 1.6, 3.1, 4.4, 1.3 px against sigmas of 3.4-3.9
+
+
+@pytest.mark.slow
+def test_doosan_without_its_intrinsics_file_then_detect_takes_ours(tmp_path):
+    """25 s: the session as a new user has it, without camera_intrinsics.npz (issue 14's case)."""
+    from tests.real_data import require
+
+    source = require("doosan-charuco-eye-in-hand")
+    folder = tmp_path / "session"
+    folder.mkdir()
+    for p in source.iterdir():
+        if p.name != "camera_intrinsics.npz":
+            (folder / p.name).symlink_to(p)
+    board = tmp_path / "board.yaml"
+    board.write_text(
+        "type: charuco\nsquares_x: 7\nsquares_y: 5\nsquare_mm: 30.0\nmarker_mm: 22.0\ndictionary: DICT_4X4_50\n"
+    )
+    out = tmp_path / "camera.yaml"
+    res = run_cli(["intrinsics", str(folder), "--board", str(board), "-o", str(out), "-j", "1"])
+    assert res.exit_code == 0, res.stderr
+    assert "nominal camera" in res.stderr and "detecting again" in res.stderr
+    assert "19 views" in res.stderr  # as many as with the lab's intrinsics as the seed
+    det = tmp_path / "det.yaml"
+    res = run_cli(
+        ["detect", str(folder), "--board", str(board), "--intrinsics", str(out), "-o", str(det), "-j", "1"]
+        + ["--configuration", "eye_in_hand"]
+    )
+    assert res.exit_code == 0, res.stderr
+    cams = yaml_codec.load(det.read_bytes(), "det")["cameras"]
+    import cv2
+
+    fs = cv2.FileStorage(str(out), cv2.FILE_STORAGE_READ)
+    np.testing.assert_array_equal(cams[0]["K"], fs.getNode("camera_matrix").mat())
+    fs.release()

@@ -1,0 +1,2 @@
+schema: handeye/poseset/1
+frames: &f [*f]

@@ -1,0 +1,2 @@
+- schema
+- handeye/poseset/1
