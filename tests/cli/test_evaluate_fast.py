@@ -66,6 +66,7 @@ def test_the_default_refits_never_re_run_the_refinement(refined, tmp_path, monke
     assert last["error_vs_truth"]["flange_T_cam"]["trans_mm"] == pytest.approx(truth["trans_mm"], rel=1e-3)
 
 
+@pytest.mark.slow  # a refined solve of a session with a bad pose: minutes
 def test_linearised_leave_one_out_of_a_refined_calibration_names_the_injected_bad_pose(tmp_path):
     errors = {"corner_noise_px": CORNER_NOISE_PX, "outliers": [{"kind": "wrong_pose", "count": 1}]}
     poses, truth_path = _simulate(tmp_path, "eye_in_hand", "arm6", errors)

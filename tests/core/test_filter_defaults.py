@@ -146,8 +146,9 @@ def test_ransac_keeps_a_good_frame_its_own_fit_would_pull_in():
     folder, _ = real_data.visp_eih()
     P = real_data.visp_flange_poses(folder)
     C, rms = _visp_camera_poses(folder)
-    # measured RMS 0.39 to 1.13 px (a real lens read without distortion): 1 px dropped a good frame
-    assert rms.max() > 1.0 and reprojection_tolerance(rms).value > rms.max()
+    # measured RMS 0.39 to 0.93 px (a real lens read without distortion; 1.13 px before the classic
+    # finder came first): the tolerance from the data keeps every frame
+    assert rms.max() > 0.8 and reprojection_tolerance(rms).value > rms.max()
     angle, pitch = invariant_tolerances(P, C, EIH)
     ff = ransac_frames(P, C, EIH, rng=np.random.default_rng(0), angle_tol_deg=angle.value,
                        pitch_tol_mm=pitch.value)  # fmt: skip
