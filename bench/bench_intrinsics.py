@@ -8,24 +8,9 @@ asserted: the numbers are the claim (issue 14: ratio <= 1.5, agreement 1e-6).
 
 from __future__ import annotations
 
-import statistics
-import sys
-import time
-from pathlib import Path
-
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-
-def _median_time(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+from bench import _median_time  # bench.py puts the repository on sys.path
 
 
 def bench_intrinsics(n_views_list=(20, 50), repeat: int = 5) -> None:

@@ -75,4 +75,5 @@ def test_the_cli_holds_blas_to_one_thread_unless_the_user_says_otherwise():
         return int(out)
 
     assert threads() == 1
-    assert threads(OPENBLAS_NUM_THREADS="2", OMP_NUM_THREADS="2") == 2
+    # OpenBLAS caps its threads at the cores it sees
+    assert threads(OPENBLAS_NUM_THREADS="2", OMP_NUM_THREADS="2") == min(2, os.cpu_count() or 1)

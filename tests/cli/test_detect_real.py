@@ -94,10 +94,6 @@ def test_visp_session_through_the_cli(tmp_path):
     )
     out = tmp_path / "det.yaml"
     result = detect(folder, board, out)
-    if result.exit_code == 2 and "symmetric" in result.stderr:
-        pytest.skip(
-            f"half-turn-symmetric 10x7 chessboard still refused (core/board.py): {result.stderr.strip()}"
-        )
     assert result.exit_code == 0, result.stderr
     frames = read_artefact(out, "detections")["frames"]
     expected = visp_flange_poses(folder)
@@ -118,8 +114,6 @@ def test_doosan_session_through_the_cli(tmp_path):
     out = tmp_path / "det.yaml"
     result = detect(folder, board, out)
     assert "robot translations read as mm" in result.stderr
-    if result.exit_code == 1 and "no image has both the board" in result.stderr:
-        pytest.skip("the overlaid ChArUco is found in no image yet (detection: issue 10 item 2)")
     assert result.exit_code == 0, result.stderr
     frames = read_artefact(out, "detections")["frames"]
     assert len(frames) == 29
