@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    := out
 SEED   := 0
 
-.PHONY: all venv test test-all demo lint bench validate sample-data clean
+.PHONY: all venv test test-all demo demo-golden lint bench validate sample-data clean
 
 all: test
 
@@ -46,6 +46,11 @@ validate: venv
 # The whole pipeline on both sample sessions: detect, filter, solve, evaluate, grasp.
 demo: venv
 	HANDEYE=$(BIN)/handeye bash scripts/demo.sh $(OUT)
+
+# Keeps the demo's text outputs as tests/golden/demo/ (tests/cli/test_demo_outputs.py compares with them):
+# run it when a change of behaviour is meant, and read the diff before committing it.
+demo-golden: venv
+	$(BIN)/python tests/golden/regenerate.py
 
 # Regenerates sample_data/ bit for bit (same seed, pinned environment).
 sample-data: venv

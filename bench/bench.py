@@ -228,6 +228,7 @@ def bench_detect() -> None:
 
 def main() -> None:
     from bench_batch import bench_batch
+    from bench_crlb import bench_crlb
     from bench_evaluate import bench_evaluate
     from bench_intrinsics import bench_intrinsics
     from bench_large import bench_large
@@ -236,6 +237,7 @@ def main() -> None:
     bench_startup()
     bench_solvers()
     bench_4dof()
+    bench_crlb()  # every family's error / Cramer-Rao bound; BENCH_CRLB_SEEDS seeds (default 20)
     bench_plan()
     bench_large()
     bench_evaluate()

@@ -4,8 +4,10 @@ Both stages run in this process on a pose set simulated from the sample
 scenario eih_arm6_stereo (two cameras, corners, the scenario's noise), with
 their default options, as the CLI would run them less reading and writing
 files: `solve` refines on the corners; `evaluate` measures, cross-validates
-(leave-one-out), draws the error-against-poses curve, renders the Markdown
-and draws the three plots. The same on the pose pairs alone (no corners).
+(``--cv auto``: leave-one-out with linearised refits, at most 10 folds where
+they re-solve), draws the error-against-poses curve, renders the Markdown
+and draws its one summary plot. The same on the pose pairs alone (no
+corners), with `solve`'s default and with ``--refine``.
 ``python bench/bench_evaluate.py --exact`` also times the exact refits
 (every fold re-solved: minutes).
 """
@@ -47,29 +49,30 @@ def _timed(fn):
     return out, time.perf_counter() - t0
 
 
-def time_solve_and_evaluate(doc: dict, refit: str = "linearised") -> tuple[float, float]:
-    """Wall time (s) of `solve` with defaults, and of `evaluate` with defaults on its calibration."""
-    from handeye_cli.io.plots import report_figures
+def time_solve_and_evaluate(
+    doc: dict, refit: str = "linearised", refine: bool | None = None
+) -> tuple[float, float, str]:
+    """Wall time (s) of `solve` (defaults, or ``refine``), of `evaluate` with defaults on its calibration,
+    and the solver the calibration records."""
     from handeye_cli.stages import evaluate as ev_stage
     from handeye_cli.stages import evaluate_report
     from handeye_cli.stages import solve as solve_stage
+    from handeye_cli.stages.evaluate_plot import summary_png
 
-    calib, t_solve = _timed(
-        lambda: solve_stage.run(doc, source="poses", options=solve_stage.SolveOptions(), provenance={})
-    )
-    calib["provenance"] = {"parameters": {}}
+    options = solve_stage.SolveOptions(refine=refine)
+    calib, t_solve = _timed(lambda: solve_stage.run(doc, source="poses", options=options, provenance={}))
+    calib["provenance"] = {"parameters": {} if refine is None else {"refine": refine}}
 
     def evaluate():
         result = ev_stage.run(
             calib, doc, names={"calibration": "calib", "poses": "poses"},
-            options=ev_stage.EvaluateOptions(refit=refit), provenance={},
-            plots=("residuals.png", "convergence.png", "scene.png"),
+            options=ev_stage.EvaluateOptions(refit=refit), provenance={}, plots=("summary.png",),
         )  # fmt: skip
         evaluate_report.markdown(result.report, {})
-        report_figures(result.report, result.scene)
+        summary_png(result.report)
 
     _, t_eval = _timed(evaluate)
-    return t_solve, t_eval
+    return t_solve, t_eval, calib["solver"]
 
 
 def bench_evaluate(exact: bool = False) -> None:
@@ -78,13 +81,17 @@ def bench_evaluate(exact: bool = False) -> None:
 
     doc = _poseset(N_POSES)
     print(f"## evaluate vs solve, {N_POSES} poses (sample scenario eih_arm6_stereo), default options\n")
-    print("| input | refits | solve (s) | evaluate (s) | evaluate / solve |\n|---|---|---|---|---|")
-    cases = [("corners, 2 cameras", doc, "linearised"), ("pose pairs only", _pose_pairs(doc), "linearised")]
+    print("| input | solve | refits | solve (s) | evaluate (s) | evaluate / solve |")
+    print("|---|---|---|---|---|---|")
+    pairs = _pose_pairs(doc)
+    cases = [("corners, 2 cameras", doc, "linearised", None), ("pose pairs only", pairs, "linearised", None)]
+    cases.append(("pose pairs only", pairs, "linearised", True))
     if exact:
-        cases.append(("corners, 2 cameras", doc, "exact"))
-    for name, d, refit in cases:
-        t_solve, t_eval = time_solve_and_evaluate(d, refit)
-        print(f"| {name} | {refit} | {t_solve:.2f} | {t_eval:.2f} | {t_eval / t_solve:.1f} |")
+        cases.append(("corners, 2 cameras", doc, "exact", None))
+    for name, d, refit, refine in cases:
+        t_solve, t_eval, solver = time_solve_and_evaluate(d, refit, refine)
+        how = f"{solver} ({'default' if refine is None else '--refine'})"
+        print(f"| {name} | {how} | {refit} | {t_solve:.2f} | {t_eval:.2f} | {t_eval / t_solve:.1f} |")
     print()
 
 

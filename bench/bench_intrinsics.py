@@ -1,33 +1,56 @@
 """`handeye intrinsics` next to a plain ``cv2.calibrateCamera`` on the same corners, same run.
 
-Prints a Markdown table: median wall time of our ``core.intrinsics.calibrate`` (plumb_bob,
+Prints a Markdown table: median wall and CPU time of our ``core.intrinsics.calibrate`` (plumb_bob,
 default options: outlier views tested, 1-sigma from our covariance) and of OpenCV alone, their
-ratio, and the largest relative difference of K and the coefficients (the oracle). Nothing is
-asserted: the numbers are the claim (issue 14: ratio <= 1.5, agreement 1e-6).
+ratios, and the largest relative difference of K and the coefficients (the oracle). The two calls
+alternate, run by run, so that a load that comes and goes on a shared machine falls on both; the
+CPU time (``time.process_time``, this process only) is what other processes cannot inflate.
+Nothing is asserted: the numbers are the claim (issue 14: ratio <= 1.5, agreement 1e-6).
 """
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
-from bench import _median_time  # bench.py puts the repository on sys.path
+
+def _interleaved(fns, repeat: int) -> list[tuple[float, float]]:
+    """Median (wall s, CPU s) of each of ``fns``, called in turn ``repeat`` times."""
+    wall = [[] for _ in fns]
+    cpu = [[] for _ in fns]
+    for _ in range(repeat):
+        for k, fn in enumerate(fns):
+            t0, c0 = time.perf_counter(), time.process_time()
+            fn()
+            wall[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.process_time() - c0)
+    return [(float(np.median(w)), float(np.median(c))) for w, c in zip(wall, cpu, strict=True)]
 
 
-def bench_intrinsics(n_views_list=(20, 50), repeat: int = 5) -> None:
+def bench_intrinsics(n_views_list=(20, 100), repeat: int = 5) -> None:
     import cv2
 
     from handeye_cli.core.intrinsics import IntrinsicsOptions, calibrate
     from tests.core.test_intrinsics import H, W, synth_views
 
     cv2.setNumThreads(1)
-    print("| views | corners | ours [ms] | cv2.calibrateCamera [ms] | ratio | max rel. diff K, dist |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| views | corners | ours wall [ms] | cv2 wall [ms] | ratio wall | ours CPU [ms] | cv2 CPU [ms] "
+        "| ratio CPU | max rel. diff K, dist |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     for n in n_views_list:
         views, _ = synth_views("plumb_bob", seed=0, n_views=n)
         obj = [v.object_m.astype(np.float32) for v in views]
         img = [v.image_px.astype(np.float32) for v in views]
-        ours = _median_time(lambda vs=views: calibrate(vs, W, H, IntrinsicsOptions()), repeat)
-        theirs = _median_time(lambda o=obj, i=img: cv2.calibrateCamera(o, i, (W, H), None, None), repeat)
+        (ours_w, ours_c), (cv_w, cv_c) = _interleaved(
+            [
+                lambda vs=views: calibrate(vs, W, H, IntrinsicsOptions()),
+                lambda o=obj, i=img: cv2.calibrateCamera(o, i, (W, H), None, None),
+            ],
+            repeat,
+        )
         res = calibrate(views, W, H, IntrinsicsOptions())
         _, K, D, _, _ = cv2.calibrateCamera(obj, img, (W, H), None, None)
         a = np.concatenate([res.K.ravel(), res.dist])
@@ -35,7 +58,10 @@ def bench_intrinsics(n_views_list=(20, 50), repeat: int = 5) -> None:
         nz = b != 0
         diff = float(np.max(np.abs(a[nz] - b[nz]) / np.abs(b[nz])))
         n_pts = sum(len(v.image_px) for v in views)
-        print(f"| {n} | {n_pts} | {ours * 1e3:.1f} | {theirs * 1e3:.1f} | {ours / theirs:.2f} | {diff:.1e} |")
+        print(
+            f"| {n} | {n_pts} | {ours_w * 1e3:.1f} | {cv_w * 1e3:.1f} | {ours_w / cv_w:.2f} "
+            f"| {ours_c * 1e3:.1f} | {cv_c * 1e3:.1f} | {ours_c / cv_c:.2f} | {diff:.1e} |"
+        )
 
 
 if __name__ == "__main__":

@@ -200,9 +200,9 @@ def run_set(
             det = work / "detections.yaml"
             args = ["detect", folder, "--board", board, "--configuration", s.configuration]
             run_step([*args, "-o", det, "-j", str(jobs)], log)
-            res["detections"] = yaml.load(
-                det.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-            )
+            from handeye_cli.io import yaml_codec
+
+            res["detections"] = yaml_codec.load(det.read_bytes(), str(det))
             source: list = [det]
         else:
             source = [folder / f for f in s.filter_input]
@@ -225,7 +225,7 @@ def run_set(
         res["opencv"] = opencv_results(poses_doc, s.configuration, s.compared, opencv_methods)
         if evaluate:
             report = work / "report.yaml"
-            args = ["evaluate", calib_path, poses, "-o", report, "--cv", s.cv]
+            args = ["evaluate", calib_path, poses, "-o", report, "--cv", s.cv, "--refit", s.refit]
             run_step([*args, "--no-plots", "--no-markdown", "--no-poses-curve"], log)
             rep = read_artefact(report, "report")
             res["metrics"] = rep["metrics"]
@@ -256,12 +256,13 @@ def _scores(res: dict) -> None:
         "reference": ref.label,
         "trans_excess_mm": d["dt_mm"] - n["dt_mm"],
         "trans_sigma_mm": sig["trans_norm_mm"],
-        "rot_excess_deg": d["drot_deg"] - n["drot_deg"],
-        "rot_sigma_deg": sig["rot_norm_deg"],
     }
+    if "drot_deg" in d:  # a reference with a rotation (ETH's PROVENANCE gives a translation only)
+        check["rot_excess_deg"] = d["drot_deg"] - n["drot_deg"]
+        check["rot_sigma_deg"] = sig["rot_norm_deg"]
     check["holds"] = bool(
         check["trans_excess_mm"] <= check["trans_sigma_mm"]
-        and check["rot_excess_deg"] <= check["rot_sigma_deg"]
+        and check.get("rot_excess_deg", 0.0) <= check.get("rot_sigma_deg", 0.0)
     )
     res["must_hold"] = check
 

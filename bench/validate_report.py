@@ -198,10 +198,14 @@ def _accuracy(res: dict) -> list[str]:
     mh = res.get("must_hold")
     if mh:
         verdict = "holds" if mh["holds"] else "**FAILS**"
+        rot = (
+            f" and {mh['rot_excess_deg']:+.3f} deg (sigma {mh['rot_sigma_deg']:.3f})"
+            if "rot_excess_deg" in mh
+            else ""
+        )
         lines.append(
             f"* must-hold (defaults vs `--no-refine`, against {mh['reference']}): the defaults are "
-            f"{mh['trans_excess_mm']:+.2f} mm (sigma {mh['trans_sigma_mm']:.2f}) and {mh['rot_excess_deg']:+.3f} deg "
-            f"(sigma {mh['rot_sigma_deg']:.3f}) farther: {verdict}"
+            f"{mh['trans_excess_mm']:+.2f} mm (sigma {mh['trans_sigma_mm']:.2f}){rot} farther: {verdict}"
         )
     return lines
 

@@ -41,6 +41,7 @@ class RealSet:
     pair_flags: tuple[str, ...] = ()  # flags the file cannot say; paths relative to the folder
     board: dict | None = None  # board spec written for `detect` (images sets)
     cv: str = "loo"
+    refit: str = "linearised"  # `evaluate --refit`: exact where the folds' own solves are the check
     published: Reference | None = None
     sanity: tuple[Reference, ...] = field(default_factory=tuple)
     notes: tuple[str, ...] = ()
@@ -103,6 +104,7 @@ def real_sets(real_data: Path) -> list[RealSet]:
             board={"type": "chessboard", "squares_x": 10, "squares_y": 7, "square_mm": 26.2},
             published=Reference("published eMc (ViSP tutorial output)", visp_t, visp_R),
             sanity=(Reference("PROVENANCE: OpenCV PARK on its own detections", visp_park_t, visp_park_R),),
+            refit="exact",  # 8 folds: each re-solved, since the linearised folds hide their spread here
             notes=("10x7 squares (9x6 inner corners) is symmetric under a half turn.",),
         ),
         RealSet(
@@ -178,7 +180,6 @@ def real_sets(real_data: Path) -> list[RealSet]:
                 "--camera-poses-are",
                 "target_T_cam",
             ),
-            cv="kfold:10",
             sanity=(
                 Reference(
                     "PROVENANCE: OpenCV PARK, nearest stamps, every 15th camera pose (113 pairs)",
@@ -189,9 +190,15 @@ def real_sets(real_data: Path) -> list[RealSet]:
             ),
             notes=(
                 "No published result. The camera stream's direction (target_T_cam) is not in the file: "
-                "the flag says it. 10-fold cross-validation: evaluate's default leave-one-out over these ~390 "
-                "pairs (exact refits: a pose-pair set has no corners to linearise) did not finish in 150 s "
-                "on the 2-core development machine.",
+                "the flag says it. Evaluate's default leave-one-out uses linearised refits of the pose-pair "
+                "refinement (docs/evaluate.md), about a second over these ~390 pairs.",
+                "The distance to the reference is the data's, not a fault (docs/evaluate.md#eth-asl): the "
+                "reference is one subset (every 15th camera pose) of the streams. The same subset through "
+                "our pairing gives t = (0.31, -15.65, 3.40) mm with kronecker --no-refine, (0.46, -15.29, "
+                "3.89) mm with park: 1.0 and 0.8 mm from it; the default's 386 motion-spread pairs give "
+                "(-0.34, -14.73, 3.14) mm, 2.0 mm from it (1.9 times its reported 1-sigma, 1.05 mm). The "
+                "streams also carry a clock offset of about +15 to +20 ms (loop RMS 3.6 mm there, 4.6 mm "
+                "at 0 ms; --time-offset-ms), which alone moves X by 2 to 3 mm.",
             ),
         ),
     ]

@@ -1,7 +1,8 @@
 """Between artefact dicts and the core's numpy objects (cameras, boards, scenarios).
 
-The one place where on-disk names and units (``_mm``, ``_deg``) meet the
-core's SI values, so the conversion is done once, at the edge.
+With :mod:`handeye_cli.io.views` (the artefacts read, decoded once: rig, corners,
+pose set, calibration), the place where on-disk names and units (``_mm``,
+``_deg``) meet the core's SI values, so the conversion is done once, at the edge.
 """
 
 from __future__ import annotations
@@ -12,26 +13,8 @@ from handeye_cli.core.board import BoardSpec
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.simulate import ErrorSpec, RobotSpec, Scenario
 from handeye_cli.errors import InputError
+from handeye_cli.io.views import UNKNOWNS, Rig, camera_from_dict  # noqa: F401 (re-exported for the stages)
 from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict
-
-#: The transforms each configuration solves for, as artefact keys: (X, Y).
-UNKNOWNS = {
-    Configuration.eye_to_hand: ("base_T_cam", "flange_T_target"),
-    Configuration.eye_in_hand: ("flange_T_cam", "base_T_target"),
-}
-
-
-def camera_from_dict(d: dict) -> CameraModel:
-    """Camera model from an artefact's camera entry."""
-    model = d.get("distortion_model", "none")
-    return CameraModel(
-        camera_id=d["camera_id"],
-        width_px=int(d["width_px"]),
-        height_px=int(d["height_px"]),
-        K=np.asarray(d["K"], dtype=float),
-        dist=np.asarray(d.get("dist", []), dtype=float),
-        distortion_model=model,
-    )
 
 
 def camera_to_dict(cam: CameraModel, *, cam0_T_cam: np.ndarray | None = None, **extra: object) -> dict:
@@ -102,17 +85,8 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
         move_s=float(r.get("move_s", 1.0)),
         pose_rate_hz=float(r.get("pose_rate_hz", 50.0)),
     )
-    cameras, cam0_T_cams = [], []
-    for k, c in enumerate(d["cameras"]):
-        if c["camera_id"] != f"cam{k}":
-            raise InputError(f"{source}: cameras[{k}]: expected camera_id cam{k}, got {c['camera_id']}")
-        cameras.append(camera_from_dict(c))
-        if k == 0:
-            cam0_T_cams.append(np.eye(4))
-        elif "cam0_T_cam" not in c:
-            raise InputError(f"{source}: cameras[{k}]: a second camera needs cam0_T_cam (its pose in cam0)")
-        else:
-            cam0_T_cams.append(pose_from_dict(c["cam0_T_cam"], f"{source}: cameras[{k}].cam0_T_cam"))
+    rig = Rig.from_cameras(d["cameras"], source)
+    rig.require_ordered()
     e = d.get("errors", {})
     errors = ErrorSpec(
         robot_noise_m=float(e.get("robot_noise_mm", 0.0)) / 1e3,
@@ -131,8 +105,8 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
         robot=robot,
         X=pose_from_dict(truth[x_key], f"{source}: truth.{x_key}"),
         Y=pose_from_dict(truth[y_key], f"{source}: truth.{y_key}"),
-        cameras=tuple(cameras),
-        cam0_T_cams=tuple(cam0_T_cams),
+        cameras=tuple(rig.models[cid] for cid in rig.camera_ids),
+        cam0_T_cams=tuple(np.array(T) for T in rig.poses_in_order()),
         board=board_from_dict(d["board"]),
         errors=errors,
         n_objects=int(objects.get("count", 0)),

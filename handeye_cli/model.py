@@ -1,5 +1,8 @@
 """Shared vocabulary of the artefacts: enums, artefact kinds and the pose encoding.
 
+The numpy-free names (``Configuration``, ``KINDS``, ``schema_id``) live in
+``handeye_cli.core.names``, which imports nothing of ours; they are re-exported here.
+
 Artefacts are plain JSON-compatible dicts, validated against
 ``schemas/<kind>.v<N>.json`` on read and on write (``handeye_cli.io``). The
 dict read from a file is kept as it is, so writing it again gives the same
@@ -8,39 +11,13 @@ bytes; stages build new dicts from numpy results with the helpers below.
 
 from __future__ import annotations
 
-from enum import StrEnum
-
 import numpy as np
 
 from handeye_cli.core import se3
+from handeye_cli.core.names import KINDS, Configuration, schema_id
 from handeye_cli.errors import InputError
 
-
-class Configuration(StrEnum):
-    """Where the camera sits (docs/frames.md#the-two-configurations)."""
-
-    eye_in_hand = "eye_in_hand"  # camera on the flange: X = flange_T_cam, Y = base_T_target
-    eye_to_hand = "eye_to_hand"  # camera fixed: X = base_T_cam, Y = flange_T_target
-
-
-#: artefact kind -> current schema version; ``schema: handeye/<kind>/<version>``
-KINDS: dict[str, int] = {
-    "recording": 1,
-    "ground_truth": 1,
-    "scenario": 1,
-    "detections": 1,
-    "poseset": 1,
-    "calibration": 1,
-    "report": 1,
-    "objects": 1,
-    "grasp_targets": 1,
-    "plan": 1,
-}
-
-
-def schema_id(kind: str) -> str:
-    """``handeye/<kind>/<version>`` for the current version of ``kind``."""
-    return f"handeye/{kind}/{KINDS[kind]}"
+__all__ = ["KINDS", "Configuration", "pose_from_dict", "pose_to_dict", "schema_id"]
 
 
 def pose_to_dict(a_T_b: np.ndarray) -> dict:

@@ -118,3 +118,30 @@ def visp_flange_poses(folder: Path) -> np.ndarray:
         v = np.array([row[0] for row in data], dtype=float)
         out.append(se3.make_T(se3.matrix_from_rotvec(v[3:]), v[:3]))
     return np.stack(out)
+
+
+#: camera.xml of the ViSP set (PROVENANCE.md): px, py, u0, v0 as float32, no distortion, 640x480.
+VISP_K = np.array(
+    [[605.146728515625, 0, 325.53253173828125], [0, 604.79150390625, 244.95083618164062], [0, 0, 1]]
+)
+
+
+def visp_board_detections(folder: Path, normalise: bool = True) -> list:
+    """Our detector on ViSP's 8 images: 9 x 6 inner corners = 10 x 7 squares of 26.2 mm
+    (tutorial-calibration-extrinsic.dox), with camera.xml's intrinsics; one detection per image."""
+    import cv2
+
+    from handeye_cli.core.board import BoardSpec
+    from handeye_cli.core.camera import CameraModel
+    from handeye_cli.core.detect import detect_board, normalise_image
+
+    camera = CameraModel(camera_id="cam0", width_px=640, height_px=480, K=VISP_K, dist=np.zeros(0),
+                         distortion_model="none")  # fmt: skip
+    board = BoardSpec(type="chessboard", squares_x=10, squares_y=7, square_mm=26.2, margin_mm=5.0)
+    out = []
+    for i in range(1, 9):
+        image = cv2.imread(str(folder / f"image-{i}.png"), cv2.IMREAD_UNCHANGED)
+        det = detect_board(normalise_image(image) if normalise else image, board, camera)
+        assert det.ok, (i, det.reason)
+        out.append(det)
+    return out

@@ -51,8 +51,34 @@ def _root(
 
 
 def _register() -> None:
-    # each module adds its command to `app`; imports stay cheap (typer, pathlib)
-    from handeye_cli.cli import batch, detect, evaluate, filter, grasp, intrinsics, plan, simulate, solve  # noqa: F401
+    # the command modules hold plain functions and never import `app` back; imports stay cheap (typer, pathlib)
+    from handeye_cli.cli import batch, detect, evaluate, filter, grasp, intrinsics, plan, simulate, solve
+
+    app.command(short_help="Re-solve an archive of sessions. e.g. handeye batch sessions/ -o results/")(
+        batch.batch
+    )
+    app.command(short_help="Find the board in every image. e.g. handeye detect session.mcap -o det.yaml")(
+        detect.detect
+    )
+    app.command(
+        short_help="Evaluate a calibration on a pose set. e.g. handeye evaluate calib.yaml poses.yaml -o report.yaml"
+    )(evaluate.evaluate)
+    app.command(
+        "filter", short_help="Drop bad frames and motions. e.g. handeye filter det.yaml -o poses.yaml"
+    )(filter.filter_)
+    app.command(
+        short_help="Grasp poses from seen objects. e.g. handeye grasp calib.yaml objects.yaml -o targets.yaml"
+    )(grasp.grasp)
+    app.command(
+        short_help="Calibrate the cameras (and a rig). e.g. handeye intrinsics session/ -o cameras.yaml"
+    )(intrinsics.intrinsics)
+    app.command(short_help="Plan calibration poses. e.g. handeye plan scenario.yaml -o plan.yaml")(plan.plan)
+    app.command(short_help="Simulate a session with ground truth. e.g. handeye simulate sc.yaml -o s.mcap")(
+        simulate.simulate
+    )
+    app.command(short_help="Solve for the camera pose. e.g. handeye solve poses.yaml -o calib.yaml")(
+        solve.solve
+    )
 
 
 _register()

@@ -8,10 +8,8 @@ from typing import Annotated
 import typer
 
 from handeye_cli.cli._common import Quiet, check_command, log, stage_errors
-from handeye_cli.cli.app import app
 
 
-@app.command(short_help="Re-solve an archive of sessions. e.g. handeye batch sessions/ -o results/")
 def batch(
     ctx: typer.Context,
     archive: Annotated[

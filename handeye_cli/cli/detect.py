@@ -22,7 +22,6 @@ from handeye_cli.cli._common import (
     stage_errors,
 )
 from handeye_cli.cli._pose_options import LengthUnit, RobotPoses
-from handeye_cli.cli.app import app
 from handeye_cli.model import Configuration
 
 
@@ -35,7 +34,6 @@ class Layout(StrEnum):
     generic = "generic"
 
 
-@app.command(short_help="Find the board in every image. e.g. handeye detect session.mcap -o det.yaml")
 def detect(
     ctx: typer.Context,
     recording: Annotated[
@@ -45,7 +43,10 @@ def detect(
     output: Annotated[Path, typer.Option("-o", "--output", help="Detections (.yaml/.mcap) or '-'.")],
     board: Annotated[
         Path | None,
-        typer.Option(help="Board spec YAML (type, squares_x, squares_y, square_mm, ...) [default: ours]."),
+        typer.Option(
+            help="Board spec YAML (type, squares_x, squares_y, square_mm, ...; at most 10000 squares, "
+            "a sanity limit) [default: ours]."
+        ),
     ] = None,
     configuration: Annotated[
         Configuration | None, typer.Option(help="eye_in_hand or eye_to_hand [default: the recording's].")
@@ -100,7 +101,9 @@ def detect(
     sync_tol_ms: Annotated[
         float, typer.Option(help="Images of a rig this close in time form one frame, ms.")
     ] = 5.0,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Worker processes [default: all cores].")] = 0,
+    jobs: Annotated[
+        int, typer.Option("--jobs", "-j", help="Worker processes, 0 (all cores) to 1024 (a sanity limit).")
+    ] = 0,
     detector_config: Annotated[
         Path | None,
         typer.Option(
@@ -119,7 +122,6 @@ def detect(
     Example: handeye detect sample_data/e2h_parallel4/session.mcap -o detections.yaml
     """
     with stage_errors("detect"):
-        from handeye_cli.convert import board_from_dict
         from handeye_cli.errors import InputError
         from handeye_cli.io.artefact import make_provenance, write_artefact
         from handeye_cli.io.readers import open_recording
@@ -133,20 +135,13 @@ def detect(
         argv, params = invocation(ctx, "detect")
         inputs: dict = {str(recording): recording}
         manifest = read_manifest(recording) or {}
+        given = None
         if board is not None:
-            board_spec = read_board(board)  # a board spec, or a scenario / recording naming one
+            given = read_board(board)  # a board spec, or a scenario / recording naming one
             inputs[str(board)] = board
-        elif "board" in manifest:
-            board_spec = board_from_dict(manifest["board"])
-        else:
-            raise InputError(
-                f"{recording}: the recording does not describe its board; pass --board board.yaml"
-            )
-        cfg = configuration.value if configuration else manifest.get("configuration")
-        if cfg is None:
-            raise InputError(
-                f"{recording}: the recording does not say eye_in_hand or eye_to_hand; pass --configuration"
-            )
+        board_spec, cfg = stage.board_and_configuration(
+            manifest, str(recording), given, configuration.value if configuration else None
+        )
         links = read_static_tf(static_tf) if static_tf else None
         rec = open_recording(
             recording,
@@ -167,10 +162,7 @@ def detect(
             log(f"warning: {warning}", quiet)
         for note in getattr(rec, "notes", []):
             log(f"note: {note}", quiet)
-        known_cameras = manifest.get("cameras") or _rig_entries(getattr(rec, "rig", {}))
-        if intrinsics is not None and getattr(rec, "rig", None):  # the --intrinsics file's rig wins
-            rig = {e["camera_id"]: e for e in _rig_entries(rec.rig)}
-            known_cameras = [{**c, **rig.pop(c["camera_id"], {})} for c in known_cameras] + list(rig.values())
+        known_cameras = stage.known_cameras(manifest, getattr(rec, "rig", None), intrinsics is not None)
         options = stage.DetectOptions(
             max_dt_ms=max_dt_ms,
             max_speed_mm_s=max_speed_mm_s,
@@ -195,13 +187,6 @@ def detect(
             )
         write_artefact(output, doc)
         log(stage.summary(doc), quiet)
-
-
-def _rig_entries(rig: dict) -> list[dict]:
-    """A folder's rig transforms (a Kalibr camchain's) as the manifest's camera entries carry them."""
-    from handeye_cli.model import pose_to_dict
-
-    return [{"camera_id": cid, "cam0_T_cam": pose_to_dict(T)} for cid, T in sorted(rig.items())]
 
 
 def _detector_config(path: Path | None, inputs: dict):

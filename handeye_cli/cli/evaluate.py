@@ -20,7 +20,6 @@ from handeye_cli.cli._common import (
     stage_errors,
 )
 from handeye_cli.cli._pose_options import CameraLengthUnit, CameraPosesAre, PairLengthUnit, RobotPoses
-from handeye_cli.cli.app import app
 from handeye_cli.model import Configuration
 
 
@@ -29,9 +28,6 @@ class Refit(StrEnum):
     exact = "exact"
 
 
-@app.command(
-    short_help="Evaluate a calibration on a pose set. e.g. handeye evaluate calib.yaml poses.yaml -o report.yaml"
-)
 def evaluate(
     ctx: typer.Context,
     calibration: Annotated[Path, typer.Argument(help="Calibration (.yaml/.mcap) from `handeye solve`.")],
@@ -51,7 +47,14 @@ def evaluate(
             help="eye_in_hand or eye_to_hand, when the pose input does not say (CSV) [default: the calibration's]."
         ),
     ] = None,
-    cv: Annotated[str, typer.Option("--cv", help="Cross-validation: loo, kfold:K or none.")] = "loo",
+    cv: Annotated[
+        str,
+        typer.Option(
+            "--cv",
+            help="Cross-validation: auto (leave-one-out when the refits are linearised, else at most 10 "
+            "folds, each re-solved), loo, kfold:K or none.",
+        ),
+    ] = "auto",
     refit: Annotated[
         Refit,
         typer.Option(
@@ -71,6 +74,14 @@ def evaluate(
     ] = None,
     no_markdown: Annotated[bool, typer.Option("--no-markdown", help="Write no Markdown report.")] = False,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Draw no plots.")] = False,
+    all_plots: Annotated[
+        bool,
+        typer.Option(
+            "--all-plots",
+            help="Besides the summary plot, draw the residuals, the poses curve and the 3D scene, each "
+            "on its own (slower).",
+        ),
+    ] = False,
     poses_curve: Annotated[
         bool,
         typer.Option(
@@ -82,6 +93,14 @@ def evaluate(
     camera_length_unit: CameraLengthUnit = None,
     robot_poses: RobotPoses = None,
     camera_poses_are: CameraPosesAre = None,
+    crlb: Annotated[
+        bool,
+        typer.Option(
+            "--crlb",
+            help="Print (and report under crlb) the Cramer-Rao bound of the set's geometry at the estimated "
+            "noise, next to the reported 1-sigma.",
+        ),
+    ] = False,
     timing: Annotated[
         bool, typer.Option("--timing", help="Print the wall time of each step on stderr.")
     ] = False,
@@ -98,11 +117,12 @@ def evaluate(
     """
     with stage_errors("evaluate"):
         from handeye_cli.errors import InputError
-        from handeye_cli.io.artefact import atomic_write_bytes, make_provenance, read_artefact, write_artefact
+        from handeye_cli.io.artefact import all_or_nothing, make_provenance, read_artefact
         from handeye_cli.io.plots import PLOTS
         from handeye_cli.io.posepairs import PairOptions, read_poses
         from handeye_cli.stages import evaluate as stage
         from handeye_cli.stages import evaluate_report as text
+        from handeye_cli.stages.evaluate_plot import SUMMARY_PLOT
 
         clock = _Clock(timing, quiet)
 
@@ -116,7 +136,12 @@ def evaluate(
         if plot_dir is not None and not plot_dir.is_dir():
             raise InputError(f"--plots {plot_dir}: not a directory; create it first")
         options = stage.EvaluateOptions(
-            cv=cv, solvers=stage.parse_solvers(solvers), seed=seed, curve=poses_curve, refit=refit.value
+            cv=cv,
+            solvers=stage.parse_solvers(solvers),
+            seed=seed,
+            curve=poses_curve,
+            refit=refit.value,
+            crlb=crlb,
         )
         argv, params = invocation(ctx, "evaluate")
         inputs = {str(p): p for p in (calibration, poses, ground_truth) if p is not None}
@@ -139,26 +164,31 @@ def evaluate(
         if ground_truth is not None:
             names["ground_truth"] = ground_truth.name
         prefix = "report" if to_stdout else output.stem
-        drawn = [k for k in PLOTS if poses_curve or k != "convergence"]
+        drawn = [SUMMARY_PLOT] + [k for k in PLOTS if all_plots and (poses_curve or k != "convergence")]
         plot_names = {} if plot_dir is None else {k: f"{prefix}_{k}.png" for k in drawn}
         result = stage.run(
             calib, doc, names=names, options=options, provenance=prov, ground_truth=truth,
             plots=tuple(plot_names.values()),
         )  # fmt: skip
         clock.lap("measured, cross-validated and compared")
-        if plot_dir is not None:
-            from handeye_cli.io.plots import report_figures
+        with all_or_nothing() as batch:  # the report, its Markdown and plots land together, or none
+            if plot_dir is not None:
+                from handeye_cli.io.plots import report_figures
+                from handeye_cli.stages.evaluate_plot import summary_png
 
-            for key, png in report_figures(result.report, result.scene).items():
-                atomic_write_bytes(plot_dir / plot_names[key], png)
-            clock.lap("drew the plots")
-        write_artefact(output, result.report)
-        if md_path is not None:
-            links = {
-                k: Path(os.path.relpath(plot_dir / name, md_path.resolve().parent)).as_posix()
-                for k, name in plot_names.items()
-            }
-            atomic_write_bytes(md_path, text.markdown(result.report, links).encode())
+                figures = {SUMMARY_PLOT: summary_png(result.report)}
+                if all_plots:
+                    figures.update(report_figures(result.report, result.scene))
+                for key, png in figures.items():
+                    batch.write_bytes(plot_dir / plot_names[key], png)
+                clock.lap("drew the plots")
+            batch.write_artefact(output, result.report)
+            if md_path is not None:
+                links = {
+                    k: Path(os.path.relpath(plot_dir / name, md_path.resolve().parent)).as_posix()
+                    for k, name in plot_names.items()
+                }
+                batch.write_bytes(md_path, text.markdown(result.report, links).encode())
         if result.report.get("comparison"):
             log(text.comparison_table(result.report, result.timings_s), quiet)
         log(text.summary(result.report), quiet)

@@ -29,11 +29,9 @@ from handeye_cli.cli._pose_options import (
     RobotPoses,
     TimeOffsetMs,
 )
-from handeye_cli.cli.app import app
 from handeye_cli.model import Configuration
 
 
-@app.command("filter", short_help="Drop bad frames and motions. e.g. handeye filter det.yaml -o poses.yaml")
 def filter_(
     ctx: typer.Context,
     detections: Annotated[

@@ -17,7 +17,6 @@ from handeye_cli.cli._common import (
     log,
     stage_errors,
 )
-from handeye_cli.cli.app import app
 
 
 class FlangeZ(StrEnum):
@@ -37,9 +36,6 @@ def _read_mapping(path: Path) -> dict:
     return schema.validate(doc, source=str(path)) if "schema" in doc else doc
 
 
-@app.command(
-    short_help="Grasp poses from seen objects. e.g. handeye grasp calib.yaml objects.yaml -o targets.yaml"
-)
 def grasp(
     ctx: typer.Context,
     calibration: Annotated[Path, typer.Argument(help="Calibration (.yaml/.mcap) from `handeye solve`.")],

@@ -18,7 +18,6 @@ from handeye_cli.cli._common import (
     read_board,
     stage_errors,
 )
-from handeye_cli.cli.app import app
 
 
 class Model(StrEnum):
@@ -39,7 +38,6 @@ class Format(StrEnum):
     ours = "ours"
 
 
-@app.command(short_help="Calibrate the cameras (and a rig). e.g. handeye intrinsics session/ -o cameras.yaml")
 def intrinsics(
     ctx: typer.Context,
     source: Annotated[
@@ -90,7 +88,9 @@ def intrinsics(
     sync_tol_ms: Annotated[
         float, typer.Option(help="Images of a rig this close in time form one frame, ms.")
     ] = 5.0,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Worker processes [default: all cores].")] = 0,
+    jobs: Annotated[
+        int, typer.Option("--jobs", "-j", help="Worker processes, 0 (all cores) to 1024 (a sanity limit).")
+    ] = 0,
     config: ConfigFile = None,
     quiet: Quiet = False,
 ) -> None:

@@ -17,10 +17,8 @@ from handeye_cli.cli._common import (
     log,
     stage_errors,
 )
-from handeye_cli.cli.app import app
 
 
-@app.command(short_help="Plan calibration poses. e.g. handeye plan scenario.yaml -o plan.yaml")
 def plan(
     ctx: typer.Context,
     scenario: Annotated[

@@ -18,7 +18,6 @@ from handeye_cli.cli._common import (
     log,
     stage_errors,
 )
-from handeye_cli.cli.app import app
 
 
 class Emit(StrEnum):
@@ -37,7 +36,6 @@ def _inside(path: Path, folder: Path) -> bool:
     return path.resolve().parent == folder.resolve()
 
 
-@app.command(short_help="Simulate a session with ground truth. e.g. handeye simulate sc.yaml -o s.mcap")
 def simulate(
     ctx: typer.Context,
     scenario: Annotated[

@@ -29,7 +29,6 @@ from handeye_cli.cli._pose_options import (
     RobotPoses,
     TimeOffsetMs,
 )
-from handeye_cli.cli.app import app
 from handeye_cli.model import Configuration
 
 # kept in step with handeye_cli.core.solve.SOLVERS (a test checks), without importing the solvers here
@@ -72,7 +71,6 @@ def _mm(value: float | None) -> float | None:
     return None if value is None else value / 1e3
 
 
-@app.command(short_help="Solve for the camera pose. e.g. handeye solve poses.yaml -o calib.yaml")
 def solve(
     ctx: typer.Context,
     poses: Annotated[
@@ -107,7 +105,8 @@ def solve(
         bool | None,
         typer.Option(
             "--refine/--no-refine",
-            help="Nonlinear refinement with robot-pose corrections [default: on when the pose set has corners].",
+            help="Maximum-likelihood refinement (robot noise, noise from the data; --no-refine: the linear solve "
+            "alone) [default: on].",
         ),
     ] = None,
     robot_sigma_mm: Annotated[
@@ -130,7 +129,13 @@ def solve(
     cam_sigma_deg: Annotated[
         float | None, typer.Option(help="Board pose accuracy, deg [default: from the linear residuals].")
     ] = None,
-    loss: Annotated[Loss, typer.Option(help="Robust loss of the refinement.")] = Loss.linear,
+    loss: Annotated[
+        Loss | None,
+        typer.Option(
+            help="Robust loss of the refinement, per pose (with corners: per frame, on its robot pose) "
+            "[default: huber; linear: none]."
+        ),
+    ] = None,
     corner_sigma_px: Annotated[
         float | None,
         typer.Option(help="Corner accuracy, 1-sigma per axis, px [default: from the PnP residuals]."),
@@ -185,7 +190,7 @@ def solve(
     Example: handeye solve poses.yaml -o calib.yaml --target-height-mm 45
     """
     with stage_errors("solve"):
-        from handeye_cli.io.artefact import atomic_write_bytes, make_provenance, write_artefact
+        from handeye_cli.io.artefact import all_or_nothing, make_provenance
         from handeye_cli.io.posepairs import PairOptions, read_poses
         from handeye_cli.stages import solve as stage
 
@@ -218,7 +223,7 @@ def solve(
             robot_sigma_deg=robot_sigma_deg,
             cam_sigma_mm=cam_sigma_mm,
             cam_sigma_deg=cam_sigma_deg,
-            loss=loss.value,
+            loss=None if loss is None else loss.value,
             corner_sigma_px=corner_sigma_px,
             estimate_rig=estimate_rig,
             systematic=systematic.value,
@@ -226,14 +231,15 @@ def solve(
         )
         calib = stage.run(doc, source=str(poses), options=options, provenance=prov)
         stage.check_distances(calib, str(poses), max_distance_m)
-        write_artefact(output, calib)
-        if export is Export.ros:
-            default_parent = "base_link" if calib["configuration"] == "eye_to_hand" else "tool0"
-            text = stage.ros_static_transform(calib, ros_parent_frame or default_parent, ros_child_frame)
-            target = (
-                Path("handeye_static_tf.launch.py")
-                if str(output) == "-"
-                else output.with_suffix(".launch.py")
-            )
-            atomic_write_bytes(target, text.encode())
+        with all_or_nothing() as batch:  # the calibration and its launch file land together, or neither
+            batch.write_artefact(output, calib)
+            if export is Export.ros:
+                default_parent = "base_link" if calib["configuration"] == "eye_to_hand" else "tool0"
+                text = stage.ros_static_transform(calib, ros_parent_frame or default_parent, ros_child_frame)
+                target = (
+                    Path("handeye_static_tf.launch.py")
+                    if str(output) == "-"
+                    else output.with_suffix(".launch.py")
+                )
+                batch.write_bytes(target, text.encode())
         log(stage.summary(calib), quiet)

@@ -127,6 +127,20 @@ class BoardSpec:
         if self.type not in BOARD_TYPES:
             raise InputError(f"board: unknown type {self.type!r} (known: {', '.join(BOARD_TYPES)})")
         name = f"board ({self.type})"
+        self._coerce_counts(name)
+        self._coerce_lengths(name)
+        self._check_ranges(name)
+        if self.type == "chessboard":
+            self._check_chessboard(name)
+        elif self.type == "charuco":
+            self._check_charuco(name)
+        elif self.type in MARKER_BOARDS:
+            self._check_markers(name)
+        else:
+            self._check_circles(name)
+
+    def _coerce_counts(self, name: str) -> None:
+        """Defaults of the marker border and AprilGrid dictionary; integers and the legacy flag checked."""
         if self.marker_border_bits is None:
             object.__setattr__(self, "marker_border_bits", 2 if self.type == "aprilgrid" else 1)
         if self.type == "aprilgrid" and self.dictionary is None:
@@ -139,6 +153,9 @@ class BoardSpec:
         if not isinstance(self.legacy_pattern, bool | np.bool_):
             raise InputError(f"{name}: legacy_pattern must be true or false, got {self.legacy_pattern!r}")
         object.__setattr__(self, "legacy_pattern", bool(self.legacy_pattern))
+
+    def _coerce_lengths(self, name: str) -> None:
+        """Defaults of the margin (one square) and of the asymmetric circle size; lengths as floats."""
         if self.margin_mm is None:
             object.__setattr__(self, "margin_mm", self.square_mm)
         if self.type == "circles_asymmetric" and self.marker_mm is None:
@@ -154,6 +171,8 @@ class BoardSpec:
             ):
                 raise InputError(f"{name}: {key} must be a finite number, got {value!r}")
             object.__setattr__(self, key, float(value))
+
+    def _check_ranges(self, name: str) -> None:
         if self.square_mm <= 0:
             raise InputError(f"{name}: square_mm must be positive, got {self.square_mm}")
         if self.margin_mm < 0:
@@ -162,14 +181,6 @@ class BoardSpec:
             raise InputError(f"{name}: {self.squares_x}x{self.squares_y} squares: at most 10000 squares")
         if not 1 <= self.marker_border_bits <= 4:
             raise InputError(f"{name}: marker_border_bits must be 1..4, got {self.marker_border_bits}")
-        if self.type == "chessboard":
-            self._check_chessboard(name)
-        elif self.type == "charuco":
-            self._check_charuco(name)
-        elif self.type in MARKER_BOARDS:
-            self._check_markers(name)
-        else:
-            self._check_circles(name)
 
     def _check_chessboard(self, name: str) -> None:
         nx, ny = self.squares_x - 1, self.squares_y - 1

@@ -5,12 +5,15 @@ depend on OpenCV for its geometry. The formulas are OpenCV's
 (docs/recordings.md#camerainfo-and-intrinsics), and the tests pin them to ``cv2.projectPoints`` and
 ``cv2.fisheye.projectPoints``:
 
-* ``plumb_bob`` / ``rational_polynomial`` (pinhole), with ``x = X/Z``,
+* ``plumb_bob`` / ``rational_polynomial`` / ``thin_prism`` (pinhole), with ``x = X/Z``,
   ``y = Y/Z``, ``r2 = x^2 + y^2``::
 
       g  = (1 + k1 r2 + k2 r2^2 + k3 r2^3) / (1 + k4 r2 + k5 r2^2 + k6 r2^3)
-      xd = x g + 2 p1 x y + p2 (r2 + 2 x^2)
-      yd = y g + p1 (r2 + 2 y^2) + 2 p2 x y
+      xd = x g + 2 p1 x y + p2 (r2 + 2 x^2) + s1 r2 + s2 r2^2
+      yd = y g + p1 (r2 + 2 y^2) + 2 p2 x y + s3 r2 + s4 r2^2
+
+  (``s1..s4`` zero but for ``thin_prism``, OpenCV's 12-coefficient form
+  k1 k2 p1 p2 k3 k4 k5 k6 s1 s2 s3 s4, ``CALIB_THIN_PRISM_MODEL``)
 
 * ``equidistant`` (fisheye), with ``theta`` the angle of the ray from the
   optical axis::
@@ -37,6 +40,7 @@ from handeye_cli.errors import InputError
 DISTORTION_COEFFS = {
     "plumb_bob": (4, 5),
     "rational_polynomial": (8,),
+    "thin_prism": (12,),
     "equidistant": (4,),
     "none": (0,),
 }
@@ -64,7 +68,8 @@ class CameraModel:
         refused because OpenCV's projection ignores it.
     dist : ndarray, shape (n,)
         Distortion coefficients in OpenCV order: ``plumb_bob`` k1 k2 p1 p2 [k3],
-        ``rational_polynomial`` k1 k2 p1 p2 k3 k4 k5 k6, ``equidistant``
+        ``rational_polynomial`` k1 k2 p1 p2 k3 k4 k5 k6, ``thin_prism`` the same
+        then s1 s2 s3 s4, ``equidistant``
         k1 k2 k3 k4, ``none`` empty.
     distortion_model : str
         One of ``DISTORTION_COEFFS``.
@@ -81,7 +86,7 @@ class CameraModel:
     height_px: int  # image height, px
     K: np.ndarray  # (3, 3) camera matrix, px
     dist: np.ndarray  # (n,) distortion coefficients, OpenCV order, unitless
-    distortion_model: str  # plumb_bob | rational_polynomial | equidistant | none
+    distortion_model: str  # plumb_bob | rational_polynomial | thin_prism | equidistant | none
 
     def __post_init__(self) -> None:
         where = f"camera {self.camera_id!r}"
@@ -124,8 +129,8 @@ class CameraModel:
 
     @property
     def _pinhole_coeffs(self) -> np.ndarray:
-        """k1 k2 p1 p2 k3 k4 k5 k6, zero-padded, for the pinhole models."""
-        coeffs = np.zeros(8)
+        """k1 k2 p1 p2 k3 k4 k5 k6 s1 s2 s3 s4, zero-padded, for the pinhole models."""
+        coeffs = np.zeros(12)
         coeffs[: self.dist.size] = self.dist
         return coeffs
 
@@ -156,11 +161,14 @@ class CameraModel:
 
     def _distort_pinhole(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distorted normalised coordinates from undistorted ``x = X/Z``, ``y = Y/Z``."""
-        k1, k2, p1, p2, k3, k4, k5, k6 = self._pinhole_coeffs
+        k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = self._pinhole_coeffs
         r2 = x * x + y * y
         g = (1 + r2 * (k1 + r2 * (k2 + r2 * k3))) / (1 + r2 * (k4 + r2 * (k5 + r2 * k6)))
         xy = x * y
-        return (x * g + 2 * p1 * xy + p2 * (r2 + 2 * x * x), y * g + p1 * (r2 + 2 * y * y) + 2 * p2 * xy)
+        return (
+            x * g + 2 * p1 * xy + p2 * (r2 + 2 * x * x) + r2 * (s1 + s2 * r2),
+            y * g + p1 * (r2 + 2 * y * y) + 2 * p2 * xy + r2 * (s3 + s4 * r2),
+        )
 
     def _distort_equidistant(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distorted normalised coordinates of points ``(N, 3)`` under the fisheye model."""
@@ -203,7 +211,7 @@ class CameraModel:
 
     def _undistort_pinhole(self, xd: np.ndarray, yd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Solve ``distort(x, y) = (xd, yd)`` by 2-D Newton with the analytic Jacobian."""
-        k1, k2, p1, p2, k3, k4, k5, k6 = self._pinhole_coeffs
+        k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = self._pinhole_coeffs
         x = xd.copy()
         y = yd.copy()
         # Jacobian determinant at the last iterate: a root with det <= 0 lies on the folded
@@ -222,12 +230,14 @@ class CameraModel:
                 den * den
             )
             xy = xa * ya
-            fx = xa * g + 2 * p1 * xy + p2 * (r2 + 2 * xa * xa) - xd[active]
-            fy = ya * g + p1 * (r2 + 2 * ya * ya) + 2 * p2 * xy - yd[active]
-            j_xx = g + 2 * xa * xa * dg + 2 * p1 * ya + 6 * p2 * xa
-            j_xy = 2 * xy * dg + 2 * p1 * xa + 2 * p2 * ya
-            j_yx = 2 * xy * dg + 2 * p1 * xa + 2 * p2 * ya
-            j_yy = g + 2 * ya * ya * dg + 6 * p1 * ya + 2 * p2 * xa
+            fx = xa * g + 2 * p1 * xy + p2 * (r2 + 2 * xa * xa) + r2 * (s1 + s2 * r2) - xd[active]
+            fy = ya * g + p1 * (r2 + 2 * ya * ya) + 2 * p2 * xy + r2 * (s3 + s4 * r2) - yd[active]
+            # thin prism: d(s1 r2 + s2 r2^2)/dx = 2 x (s1 + 2 s2 r2), likewise for y and s3, s4
+            tx, ty = 2 * (s1 + 2 * s2 * r2), 2 * (s3 + 2 * s4 * r2)
+            j_xx = g + 2 * xa * xa * dg + 2 * p1 * ya + 6 * p2 * xa + tx * xa
+            j_xy = 2 * xy * dg + 2 * p1 * xa + 2 * p2 * ya + tx * ya
+            j_yx = 2 * xy * dg + 2 * p1 * xa + 2 * p2 * ya + ty * xa
+            j_yy = g + 2 * ya * ya * dg + 6 * p1 * ya + 2 * p2 * xa + ty * ya
             det = j_xx * j_yy - j_xy * j_yx
             det_at_root[active] = det
             x[active] = xa - (j_yy * fx - j_xy * fy) / det

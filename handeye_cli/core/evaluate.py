@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handeye_cli.core import se3
+from handeye_cli.core import chain, se3
 from handeye_cli.core.camera import CameraModel
+from handeye_cli.core.names import Configuration
 from handeye_cli.errors import InputError
-from handeye_cli.model import Configuration
 
 #: A pose whose held-out score exceeds this robust z (median / MAD) is named.
 OUTLIER_Z = 3.0
@@ -54,10 +54,7 @@ def chain_cam_T_target(
     ndarray, shape (N, 4, 4)
         ``cam_T_target`` per pose, metres.
     """
-    P = np.asarray(base_T_flange, dtype=float)
-    if Configuration(configuration) is Configuration.eye_to_hand:
-        return se3.invert_T(X) @ P @ Y
-    return se3.invert_T(X) @ se3.invert_T(P) @ Y
+    return chain.cam_T_target(Configuration(configuration), X, Y, np.asarray(base_T_flange, dtype=float))
 
 
 def reprojection_errors(
@@ -329,11 +326,13 @@ def held_out_z(
 
 
 def parse_cv(spec: str) -> tuple[str, int | None]:
-    """Read ``loo``, ``kfold:K`` or ``none`` (the ``--cv`` option).
+    """Read ``auto``, ``loo``, ``kfold:K`` or ``none`` (the ``--cv`` option).
+
+    ``auto`` is left to the caller: leave-one-out where a refit is cheap, else a bounded K-fold.
 
     Returns
     -------
-    scheme : {"loo", "kfold", "none"}
+    scheme : {"auto", "loo", "kfold", "none"}
     k : int or None
         Number of folds for ``kfold``.
 
@@ -343,12 +342,12 @@ def parse_cv(spec: str) -> tuple[str, int | None]:
         On any other spelling, or K below 2.
     """
     text = spec.strip().lower()
-    if text in ("loo", "none"):
+    if text in ("auto", "loo", "none"):
         return text, None
     name, _, k = text.partition(":")
     if name == "kfold" and k.isdigit() and int(k) >= 2:
         return "kfold", int(k)
-    raise InputError(f"--cv {spec!r}: expected loo, kfold:K with K >= 2, or none")
+    raise InputError(f"--cv {spec!r}: expected auto, loo, kfold:K with K >= 2, or none")
 
 
 def fold_indices(n_poses: int, scheme: str, k: int | None, rng: np.random.Generator) -> list[np.ndarray]:

@@ -1,6 +1,9 @@
 """Linearised refits of a refined calibration on subsets of its poses (docs/errors.md#linearised-refits).
 
 Used by the cross-validation and the error-against-poses curve of `evaluate`.
+The pose-pair refinement eliminates the robot corrections itself (in each
+pose's residual covariance): its blocks come from its final Jacobian
+(:func:`pair_blocks`); the corner bundle's are formed here (:func:`pose_blocks`).
 
 A refinement (:mod:`handeye_cli.core.solve.bundle` on the corners,
 :mod:`handeye_cli.core.solve.refine` on the pose pairs) minimises
@@ -39,7 +42,7 @@ import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.evaluate import corner_sets, corners_in_camera
-from handeye_cli.model import Configuration
+from handeye_cli.core.names import Configuration
 
 #: Central-difference step of the Jacobians (rad for rotations, m for translations).
 FD_STEP = 1e-6
@@ -221,6 +224,7 @@ def pose_blocks(
     *,
     dof: int,
     prior_fn: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    weights: np.ndarray | None = None,
 ) -> PoseBlocks:
     """Each pose's normal equations of ``theta`` at the full solution, robot correction eliminated.
 
@@ -237,6 +241,9 @@ def pose_blocks(
     dof : {6, 4}
     prior_fn : callable, optional
         ``(X, Y) -> (m,)`` whitened residuals that every subset keeps (the 4-DOF height).
+    weights : ndarray, shape (N,), optional
+        Each pose's weight on its robot prior, held at the full solution's (the corner bundle's
+        robust loss per frame); 0 frees that pose's correction, so its corners say nothing of theta.
 
     Returns
     -------
@@ -244,7 +251,8 @@ def pose_blocks(
     """
     P = np.asarray(base_T_flange, dtype=float)
     n, k = len(P), len(sigma_xi)
-    prior_xi = np.diag(1.0 / np.asarray(sigma_xi) ** 2)
+    w = np.ones(n) if weights is None else np.asarray(weights, dtype=float)
+    prior_xi = w[:, None, None] * np.diag(1.0 / np.asarray(sigma_xi) ** 2)  # (N, k, k)
 
     def at(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Residual and its Jacobian over the robot corrections (column c of every pose at once)."""
@@ -262,13 +270,13 @@ def pose_blocks(
     for _ in range(XI_ITERATIONS):  # each pose's correction at its optimum given X and Y
         r, J_xi = at(xi)
         M, v = _per_pose_sums(J_xi, r, row_pose, n)
-        xi = xi - np.linalg.solve(M + prior_xi, (v + xi @ prior_xi)[..., None])[..., 0]
+        xi = xi - np.linalg.solve(M + prior_xi, (v + (prior_xi @ xi[..., None])[..., 0])[..., None])[..., 0]
     r, J_xi = at(xi)
     P_true = perturb_left(P, robot_correction(xi, dof))
     J_theta = _theta_jacobian(lambda X_, Y_: residual_fn(X_, Y_, P_true), X, Y)
     M, v = _per_pose_sums(np.concatenate([J_theta, J_xi], axis=1), r, row_pose, n)
     M[:, 12:, 12:] += prior_xi
-    v[:, 12:] += xi @ prior_xi
+    v[:, 12:] += (prior_xi @ xi[..., None])[..., 0]
     A_B, B_B = M[:, :12, 12:], M[:, 12:, 12:]
     # eliminate xi_i: S = M_tt - M_tx M_xx^-1 M_xt, g = v_t - M_tx M_xx^-1 v_x
     sol = np.linalg.solve(B_B, np.concatenate([np.swapaxes(A_B, 1, 2), v[:, 12:, None]], axis=2))
@@ -279,6 +287,55 @@ def pose_blocks(
         J_c = _theta_jacobian(prior_fn, X, Y)
         H_c, g_c = J_c.T @ J_c, J_c.T @ prior_fn(X, Y)
     return PoseBlocks(information=S, gradient=g, prior_information=H_c, prior_gradient=g_c)
+
+
+def pair_covariance(J_P: np.ndarray, cam_cov: np.ndarray, robot_cov: np.ndarray) -> np.ndarray:
+    """``S_i = Sigma_C,i + J_P,i Sigma_P J_P,i^T`` (N, 6, 6): pose i's residual covariance in ``refine``."""
+    S = np.asarray(cam_cov, dtype=float) + J_P @ np.asarray(robot_cov, dtype=float) @ np.swapaxes(J_P, 1, 2)
+    return 0.5 * (S + np.swapaxes(S, 1, 2))
+
+
+def whitened(e: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """``L_i^-1 e_i`` (N, 6) with ``L_i L_i^T = S_i``: the residuals the robust weights are taken from."""
+    return np.linalg.solve(np.linalg.cholesky(S), np.asarray(e, dtype=float)[..., None])[..., 0]
+
+
+def pair_blocks(
+    e: np.ndarray,
+    J: np.ndarray,
+    S: np.ndarray,
+    weights: np.ndarray | None = None,
+    height: float | None = None,
+    height_grad: np.ndarray | None = None,
+) -> PoseBlocks:
+    """Each pose's normal equations of the pose-pair refinement (:mod:`handeye_cli.core.solve.refine`).
+
+    That refinement has the robot corrections eliminated already (in ``S_i``),
+    so the blocks come straight from its final Jacobian: ``S_i = w_i J_i^T S_i^-1 J_i``,
+    ``g_i = w_i J_i^T S_i^-1 e_i``, the robust weights ``w_i`` held at the full solution's.
+
+    Parameters
+    ----------
+    e : ndarray, shape (N, 6)
+        Residual ``log(inv(C_i) C_pred_i)`` per pose.
+    J : ndarray, shape (N, 6, 12)
+        Its Jacobian over ``[dr_X, dt_X, dr_Y, dt_Y]`` (left perturbations).
+    S : ndarray, shape (N, 6, 6)
+        Residual covariance per pose (:func:`pair_covariance`).
+    weights : ndarray, shape (N,), optional
+        Robust weights (1 without a robust loss).
+    height, height_grad : float and ndarray (12,), optional
+        The whitened 4-DOF height row and its gradient, kept in every subset.
+    """
+    e, J = np.asarray(e, dtype=float), np.asarray(J, dtype=float)
+    w = np.ones(len(e)) if weights is None else np.asarray(weights, dtype=float)
+    JtP = w[:, None, None] * np.swapaxes(J, 1, 2) @ np.linalg.inv(S)
+    H_c, g_c = np.zeros((12, 12)), np.zeros(12)
+    if height is not None:
+        H_c, g_c = np.outer(height_grad, height_grad), np.asarray(height_grad) * height
+    return PoseBlocks(
+        information=JtP @ J, gradient=(JtP @ e[..., None])[..., 0], prior_information=H_c, prior_gradient=g_c
+    )
 
 
 def subset_steps(blocks: PoseBlocks, train: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

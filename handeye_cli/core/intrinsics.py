@@ -36,6 +36,9 @@ MODELS = tuple(COEFF_NAMES)
 OUTLIER_Z = 3.5
 MAD_TO_SIGMA = 1.4826  # MAD of a Gaussian times this is its standard deviation
 MIN_VIEWS = 3
+SIGMA_METHODS = ("linearised", "jackknife", "bootstrap")
+#: Models whose linearised sigma is optimistic, and the method "auto" gives them (docs/intrinsics.md).
+SIGMA_AUTO = {"thin_prism": "bootstrap"}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,6 +51,8 @@ class IntrinsicsOptions:
     fix: tuple[str, ...] = ()  # coefficient names held at zero, e.g. ("k3",); p1/p2 and s1..s4 go together
     loss: str = "linear"  # or "soft_l1"
     drop_outliers: bool = True
+    #: "auto" (SIGMA_AUTO's method for its models, else linearised), "linearised", "jackknife", "bootstrap"
+    sigma_method: str = "auto"
 
     def __post_init__(self) -> None:
         if self.model not in COEFF_NAMES:
@@ -57,6 +62,10 @@ class IntrinsicsOptions:
             raise InputError(
                 f"--fix {', '.join(unknown)}: not a coefficient of {self.model} "
                 f"({', '.join(COEFF_NAMES[self.model])})"
+            )
+        if self.sigma_method not in ("auto", *SIGMA_METHODS):
+            raise InputError(
+                f"sigma method {self.sigma_method!r}: expected auto or {', '.join(SIGMA_METHODS)}"
             )
         if self.loss not in ("linear", "soft_l1"):
             raise InputError(f"loss {self.loss!r}: expected linear or soft_l1")
@@ -95,6 +104,8 @@ class IntrinsicsResult:
     loss: str = "linear"
     robust_scale_px: float | None = None
     n_points: int = 0
+    sigma_method: str = "linearised"  # how cov was obtained (intrinsics_resample.py)
+    cov_linearised: np.ndarray | None = None  # the Gauss-Newton covariance, when cov is another
 
     @property
     def params(self) -> np.ndarray:
@@ -151,27 +162,34 @@ def _n_dist_cv(model: str) -> int:
     return {"plumb_bob": 5, "rational_polynomial": 8, "thin_prism": 12, "equidistant": 4}[model]
 
 
-def opencv_calibrate(views: list[View], size: tuple[int, int], opts: IntrinsicsOptions):
-    """OpenCV's calibration of ``views``: ``(rms, K, dist, rvecs (V,3), tvecs (V,3))``."""
+def opencv_calibrate(views: list[View], size: tuple[int, int], opts: IntrinsicsOptions, guess=None):
+    """OpenCV's calibration of ``views``: ``(rms, K, dist, rvecs (V,3), tvecs (V,3))``.
+
+    ``guess`` ``(K, dist)`` starts OpenCV there (``CALIB_USE_INTRINSIC_GUESS``; held parameters
+    keep the guess's value), as the resampled fits of ``intrinsics_resample.py`` do.
+    """
     import cv2
 
     obj = [np.asarray(v.object_m, dtype=np.float64).reshape(-1, 1, 3) for v in views]
     img = [np.asarray(v.image_px, dtype=np.float64).reshape(-1, 1, 2) for v in views]
     flags = _flags(opts)
     K0 = np.eye(3)
+    D0 = np.zeros(_n_dist_cv(opts.model))
+    if guess is not None:
+        K0, D0 = np.array(guess[0], dtype=float), np.array(guess[1], dtype=float)
+        fisheye = opts.model == "equidistant"
+        flags |= cv2.fisheye.CALIB_USE_INTRINSIC_GUESS if fisheye else cv2.CALIB_USE_INTRINSIC_GUESS
     criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-12)
     try:
         if opts.model == "equidistant":
-            rms, K, D, rv, tv = cv2.fisheye.calibrate(
-                obj, img, size, K0, np.zeros(4), flags=flags, criteria=criteria
-            )
+            rms, K, D, rv, tv = cv2.fisheye.calibrate(obj, img, size, K0, D0, flags=flags, criteria=criteria)
         else:
             rms, K, D, rv, tv = cv2.calibrateCamera(
                 [o.astype(np.float32) for o in obj],
                 [i.astype(np.float32) for i in img],
                 size,
                 K0,
-                np.zeros(_n_dist_cv(opts.model)),
+                D0,
                 flags=flags,
                 criteria=criteria,
             )
@@ -227,20 +245,41 @@ def _free_map(opts: IntrinsicsOptions, K: np.ndarray) -> np.ndarray:
 
 
 def _normal_blocks(model, K, dist, rvecs, tvecs, views, B, weights=None):
-    """Schur-reduced information of the free intrinsics, and the residuals of every view."""
+    """Schur-reduced information of the free intrinsics, and the residuals of every view.
+
+    ``S = sum_k U_k - W_k V_k^-1 W_k^T`` with ``U = Jq^T Jq``, ``W = Jq^T Jp``, ``V = Jp^T Jp`` per
+    view; the products and the 6x6 solves run batched over the views (by point count), which is
+    most of the cost beside OpenCV's own calibration (bench/bench_intrinsics.py).
+    """
     q = B.shape[1]
-    S = np.zeros((q, q))
     residuals = []
+    n_rows = [2 * len(v.image_px) for v in views]
+    Jq_all = np.empty((sum(n_rows), q))
+    Jp_all = np.empty((sum(n_rows), 6))
+    start = 0
     for k, v in enumerate(views):
         uv, Jp, Ji = project(model, K, dist, rvecs[k], tvecs[k], v.object_m)
-        r = (np.asarray(v.image_px, float) - uv).ravel()
-        residuals.append(r)
-        Jq = Ji @ B
+        residuals.append((np.asarray(v.image_px, float) - uv).ravel())
+        rows = slice(start, start + n_rows[k])
+        np.matmul(Ji, B, out=Jq_all[rows])
+        Jp_all[rows] = Jp
         if weights is not None:
-            w = np.sqrt(weights[k])
-            Jq, Jp = Jq * w[:, None], Jp * w[:, None]
-        U, W, V = Jq.T @ Jq, Jq.T @ Jp, Jp.T @ Jp
-        S += U - W @ np.linalg.solve(V, W.T)
+            w = np.sqrt(weights[k])[:, None]
+            Jq_all[rows] *= w
+            Jp_all[rows] *= w
+        start += n_rows[k]
+    S = Jq_all.T @ Jq_all  # sum of the U_k
+    by_count: dict[int, list[int]] = {}
+    for k, n in enumerate(n_rows):
+        by_count.setdefault(n, []).append(k)
+    offsets = np.cumsum([0, *n_rows])
+    for n, ks in by_count.items():
+        idx = (offsets[ks][:, None] + np.arange(n)).ravel()
+        Jq = Jq_all[idx].reshape(len(ks), n, q)
+        Jp = Jp_all[idx].reshape(len(ks), n, 6)
+        W = Jq.transpose(0, 2, 1) @ Jp  # (V, q, 6)
+        X = np.linalg.solve(Jp.transpose(0, 2, 1) @ Jp, W.transpose(0, 2, 1))  # V^-1 W^T, (V, 6, q)
+        S -= W.transpose(1, 0, 2).reshape(q, -1) @ X.reshape(-1, q)
     return S, residuals
 
 
@@ -303,7 +342,7 @@ def calibrate(
         cov_free = sigma2 * np.linalg.inv(S)
     except np.linalg.LinAlgError as err:
         raise UnsolvableError("the views do not determine the intrinsics (singular information)") from err
-    return IntrinsicsResult(
+    result = IntrinsicsResult(
         model=opts.model,
         width_px=size[0],
         height_px=size[1],
@@ -323,6 +362,12 @@ def calibrate(
         robust_scale_px=scale,
         n_points=r_all.size // 2,
     )
+    method = SIGMA_AUTO.get(opts.model, "linearised") if opts.sigma_method == "auto" else opts.sigma_method
+    if method != "linearised":
+        from handeye_cli.core.intrinsics_resample import resampled_result
+
+        result = resampled_result(result, kept, opts, B, method)
+    return result
 
 
 def _robust_refine(opts, K, dist, rv, tv, views, B):

@@ -16,8 +16,8 @@ from typing import Literal
 import numpy as np
 
 from handeye_cli.core import se3
+from handeye_cli.core.names import Configuration
 from handeye_cli.errors import InputError
-from handeye_cli.model import Configuration
 
 PairMode = Literal["all", "consecutive", "star"]
 PAIR_MODES: tuple[str, ...] = ("all", "consecutive", "star")

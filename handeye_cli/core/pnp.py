@@ -106,15 +106,10 @@ def min_points(board: BoardSpec) -> int:
 def pose_from_corners(
     corners_px: np.ndarray, point_ids: np.ndarray, board: BoardSpec, camera: CameraModel
 ) -> Detection:
-    """Board pose from identified points: IPPE, then Gauss-Newton on the reprojection error.
+    """Board pose from identified points: ``pnp`` (IPPE, then Gauss-Newton), with its covariance.
 
-    The planar start is ``cv2.solvePnPGeneric(SOLVEPNP_IPPE)`` on the
-    undistorted rays (``camera.pixel_rays``, which inverts exactly the
-    projection refined below, for every distortion model); IPPE's two
-    solutions (the planar flip ambiguity) are both refined when they start
-    at similar errors, and the one with the lower error is kept. The
-    refinement minimises the distorted-pixel residuals of
-    ``camera.project`` over ``cam_T_target @ exp_se3(delta)``, and the
+    The pose minimises the distorted-pixel residuals of ``camera.project``
+    over ``cam_T_target @ exp_se3(delta)`` (``pnp``), and the
     covariance is the Gauss-Newton one, ``sigma^2 (J^T J)^-1`` with
     ``sigma^2 = sum r^2 / (2 N - 6)`` estimated from the residuals.
 
@@ -147,37 +142,10 @@ def pose_from_corners(
         return _failed("too_few_corners", corners, ids)
     if _spread_squares(obj, board) < _MIN_SPREAD_SQUARES:
         return _failed("collinear_corners", corners, ids)
-    rays = camera.pixel_rays(corners[:, 0], corners[:, 1])
-    usable = np.all(np.isfinite(rays), axis=1)
-    if np.count_nonzero(usable) < n_min:
+    found = pnp(camera, obj, corners, min_rays=n_min)
+    if found is None:
         return _failed("pnp_failed", corners, ids)
-    import cv2
-
-    try:
-        _, rvecs, tvecs, _ = cv2.solvePnPGeneric(
-            np.ascontiguousarray(obj[usable]),
-            np.ascontiguousarray(rays[usable, :2]),
-            np.eye(3),
-            None,
-            flags=cv2.SOLVEPNP_IPPE,
-        )
-    except cv2.error:
-        return _failed("pnp_failed", corners, ids)
-    starts = [make_T(matrix_from_rotvec(np.ravel(r)), np.ravel(t)) for r, t in zip(rvecs, tvecs, strict=True)]
-    start_costs = [float(np.sum(_residuals(T, obj, corners, camera) ** 2)) for T in starts]
-    best: tuple[float, np.ndarray] | None = None
-    for k in np.argsort(start_costs):
-        # IPPE's second solution matters only when the view is ambiguous (a small or distant,
-        # fronto-parallel board), where both start at similar costs; from a much worse start
-        # Gauss-Newton does not overtake the better one.
-        if best is not None and start_costs[k] > _ALTERNATIVE_COST_RATIO * min(start_costs):
-            break
-        refined = _refine_pose(starts[k], obj, corners, camera)
-        if refined is not None and (best is None or refined[0] < best[0]):
-            best = refined
-    if best is None:
-        return _failed("pnp_failed", corners, ids)
-    cost, cam_T_target = best
+    cam_T_target, cost = found
     J = _jacobian(cam_T_target, obj, corners, camera)
     sigma2 = cost / (2 * ids.size - 6)
     try:
@@ -193,6 +161,68 @@ def pose_from_corners(
         reproj_rms_px=float(np.sqrt(cost / ids.size)),
         cov_cam_T_target=0.5 * (cov + cov.T),
     )
+
+
+def pnp(
+    camera: CameraModel, obj: np.ndarray, corners: np.ndarray, *, min_rays: int = MIN_CORNERS
+) -> tuple[np.ndarray, float] | None:
+    """``cam_T_target`` of planar board points seen at distorted pixels: IPPE, then Gauss-Newton.
+
+    The one PnP of the package (detection, the simulator's detector model). The planar start is
+    ``cv2.solvePnPGeneric(SOLVEPNP_IPPE)`` on the undistorted rays (``camera.pixel_rays``,
+    which inverts exactly the projection refined here, for every distortion model); IPPE's two
+    solutions (the planar flip ambiguity) are both refined when they start at similar errors,
+    and the one with the lower error is kept. The refinement minimises the distorted-pixel
+    residuals of ``camera.project`` over ``cam_T_target @ exp_se3(delta)``.
+
+    Parameters
+    ----------
+    camera : CameraModel
+    obj : ndarray, shape (N, 3)
+        Board points in the target frame (z = 0), m.
+    corners : ndarray, shape (N, 2)
+        Their pixels, distorted image, px.
+    min_rays : int
+        Fewest points with a ray (inside the lens's valid field) to try.
+
+    Returns
+    -------
+    (cam_T_target (4, 4), cost px^2) or None
+        The pose and its sum of squared residuals; None when no pose puts the points in front
+        of the camera (or too few have a ray).
+    """
+    rays = camera.pixel_rays(corners[:, 0], corners[:, 1])
+    usable = np.all(np.isfinite(rays), axis=1)
+    if np.count_nonzero(usable) < min_rays:
+        return None
+    import cv2
+
+    try:
+        _, rvecs, tvecs, _ = cv2.solvePnPGeneric(
+            np.ascontiguousarray(obj[usable]),
+            np.ascontiguousarray(rays[usable, :2]),
+            np.eye(3),
+            None,
+            flags=cv2.SOLVEPNP_IPPE,
+        )
+    except cv2.error:
+        return None
+    starts = [make_T(matrix_from_rotvec(np.ravel(r)), np.ravel(t)) for r, t in zip(rvecs, tvecs, strict=True)]
+    start_r = [_residuals(T, obj, corners, camera) for T in starts]
+    start_costs = [float(r @ r) for r in start_r]
+    best: tuple[float, np.ndarray] | None = None
+    for k in np.argsort(start_costs):
+        # IPPE's second solution matters only when the view is ambiguous (a small or distant,
+        # fronto-parallel board), where both start at similar costs; from a much worse start
+        # Gauss-Newton does not overtake the better one.
+        if best is not None and start_costs[k] > _ALTERNATIVE_COST_RATIO * min(start_costs):
+            break
+        refined = _refine_pose(starts[k], obj, corners, camera, start_r[k])
+        if refined is not None and (best is None or refined[0] < best[0]):
+            best = refined
+    if best is None:
+        return None
+    return best[1], best[0]
 
 
 def triangulate_board(
@@ -297,7 +327,7 @@ def _jacobian(
 
 
 def _refine_pose(
-    start: np.ndarray, obj: np.ndarray, corners: np.ndarray, camera: CameraModel
+    start: np.ndarray, obj: np.ndarray, corners: np.ndarray, camera: CameraModel, r: np.ndarray | None = None
 ) -> tuple[float, np.ndarray] | None:
     """Gauss-Newton with step halving on the distorted-pixel reprojection error.
 
@@ -308,7 +338,7 @@ def _refine_pose(
         point behind the camera or the iteration breaks down.
     """
     T = start
-    r = _residuals(T, obj, corners, camera)
+    r = _residuals(T, obj, corners, camera) if r is None else r  # ``r``: the start's, when known
     cost = float(r @ r)
     for _ in range(_GN_MAX_ITER):
         J = _jacobian(T, obj, corners, camera, central=False, at=r)

@@ -9,6 +9,8 @@ Pure numpy: no SciPy, no OpenCV, so the CLI imports this cheaply.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from handeye_cli.errors import InputError
@@ -180,6 +182,45 @@ def matrix_from_euler(angles_rad: np.ndarray, seq: str) -> np.ndarray:
     return mats[2] @ mats[1] @ mats[0]  # extrinsic: R = R3 R2 R1
 
 
+def euler_from_matrix(R: np.ndarray, seq: str) -> np.ndarray:
+    """Euler angles (radians, ``(..., 3)``) of rotations: the inverse of :func:`matrix_from_euler`.
+
+    SciPy's ranges and method (Bernardes & Viollet 2022, through the quaternion, so it keeps its
+    digits near gimbal lock): first and third angle in [-pi, pi], the second in [-pi/2, pi/2]
+    (Tait-Bryan, e.g. ``"ZYX"``) or [0, pi] (proper Euler, e.g. ``"ZYZ"``). At gimbal lock (the
+    second angle within 1e-10 rad of its limit) the last angle of ``seq`` is 0 and the first
+    carries the whole turn.
+    """
+    matrix_from_euler(np.zeros(3), seq)  # validates the sequence, with its message
+    if seq[0] == seq[1] or seq[1] == seq[2]:
+        raise InputError(f"Euler sequence {seq!r}: consecutive axes must differ to be read back")
+    extrinsic = seq.islower()
+    axes = ["xyz".index(a) for a in seq.lower()]
+    i, j, k = axes if extrinsic else axes[::-1]
+    proper = i == k
+    if proper:
+        k = 3 - i - j
+    sign = (i - j) * (j - k) * (k - i) // 2  # of the permutation (i, j, k)
+    q = quat_xyzw_from_matrix(R)
+    qi, qj, qk, w = q[..., i], q[..., j], q[..., k], q[..., 3]
+    if proper:
+        a, b, c, d = w, qi, qj, qk * sign
+    else:
+        a, b, c, d = w - qj, qi + qk * sign, qj + w, qk * sign - qi
+    middle = 2.0 * np.arctan2(np.hypot(c, d), np.hypot(a, b))
+    half_sum, half_diff = np.arctan2(b, a), np.arctan2(d, c)
+    at_zero = np.abs(middle) <= 1e-10
+    locked = at_zero | (np.abs(middle - np.pi) <= 1e-10)
+    at_lock = np.where(at_zero, 2.0 * half_sum, 2.0 * half_diff * (-1.0 if extrinsic else 1.0))
+    first = np.where(locked, at_lock if extrinsic else 0.0, half_sum - half_diff)
+    third = np.where(locked, 0.0 if extrinsic else at_lock, half_sum + half_diff)
+    if not proper:
+        third = third * sign
+        middle = middle - np.pi / 2
+    first, third = ((v + np.pi) % (2.0 * np.pi) - np.pi for v in (first, third))  # the middle is in range
+    return np.stack([first, middle, third] if extrinsic else [third, middle, first], -1)
+
+
 # --- rotation vectors (axis-angle) ------------------------------------------
 
 
@@ -263,6 +304,8 @@ def matrix_from_quat_xyzw(q: np.ndarray) -> np.ndarray:
         On a zero or non-finite quaternion.
     """
     q = np.asarray(q, dtype=float)
+    if q.shape == (4,):  # one pose (readers decode poses one by one): plain floats, ten times faster
+        return _matrix_from_one_quat(*q.tolist())
     n = np.linalg.norm(q, axis=-1, keepdims=True)
     if not np.all(np.isfinite(q)) or np.any(n < 1e-12):
         raise InputError("quaternion is zero or not finite")
@@ -277,9 +320,50 @@ def matrix_from_quat_xyzw(q: np.ndarray) -> np.ndarray:
     )
 
 
+def _matrix_from_one_quat(x: float, y: float, z: float, w: float) -> np.ndarray:
+    """:func:`matrix_from_quat_xyzw` of one quaternion, the same arithmetic on Python floats."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not (math.isfinite(n) and n >= 1e-12):  # NaN or inf in any component makes n non-finite
+        raise InputError("quaternion is zero or not finite")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _quat_from_one_matrix(R: list) -> np.ndarray:
+    """:func:`quat_xyzw_from_matrix` of one rotation (nested lists), the same arithmetic on Python floats."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+    tr = r00 + r11 + r22
+    cand = [r00, r11, r22, tr]
+    k = cand.index(max(cand))  # the first largest, as argmax
+    if k == 3:
+        s = math.sqrt(1.0 + tr) * 2.0
+        q = [(r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, s / 4]
+    else:
+        i, j, l = k, (k + 1) % 3, (k + 2) % 3
+        s = math.sqrt(1.0 + R[i][i] - R[j][j] - R[l][l]) * 2.0
+        q = [0.0] * 4
+        q[i] = s / 4
+        q[j] = (R[j][i] + R[i][j]) / s
+        q[l] = (R[l][i] + R[i][l]) / s
+        q[3] = (R[l][j] - R[j][l]) / s
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    q = [v / n for v in q]
+    return np.array([-v for v in q] if q[3] < 0 else q)
+
+
 def quat_xyzw_from_matrix(R: np.ndarray) -> np.ndarray:
     """Unit quaternions ``[x, y, z, w]`` with ``w >= 0`` (Shepperd's method)."""
     R = np.asarray(R, dtype=float)
+    if R.shape == (3, 3):  # one pose (writers encode poses one by one)
+        rows = R.tolist()
+        if math.isfinite(sum(rows[0]) + sum(rows[1]) + sum(rows[2])):  # else as numpy treats NaN
+            return _quat_from_one_matrix(rows)
     flat = R.reshape(-1, 3, 3)
     tr = np.trace(flat, axis1=-2, axis2=-1)
     diag = np.stack([flat[:, 0, 0], flat[:, 1, 1], flat[:, 2, 2]], -1)

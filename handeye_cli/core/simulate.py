@@ -18,11 +18,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from handeye_cli.core import se3
+from handeye_cli.core import chain, se3
 from handeye_cli.core.board import BoardSpec
 from handeye_cli.core.camera import CameraModel
+from handeye_cli.core.names import Configuration
 from handeye_cli.errors import InputError, UnsolvableError
-from handeye_cli.model import Configuration
 
 OUTLIER_KINDS = ("wrong_pose", "moving", "bad_detection")
 
@@ -115,19 +115,6 @@ def _parallel4_rotation(yaw: np.ndarray, flange_z: str) -> np.ndarray:
     return R if flange_z == "up" else R @ se3.Rx(np.pi)
 
 
-def _chain_cam_T_target(sc: Scenario, base_T_flange: np.ndarray) -> np.ndarray:
-    """cam0_T_target from the flange pose through the true X and Y."""
-    if sc.configuration is Configuration.eye_to_hand:
-        return se3.invert_T(sc.X) @ base_T_flange @ sc.Y  # P Y = X C
-    return se3.invert_T(base_T_flange @ sc.X) @ sc.Y  # P X C = Y
-
-
-def _chain_base_T_flange(sc: Scenario, cam_T_target: np.ndarray) -> np.ndarray:
-    if sc.configuration is Configuration.eye_to_hand:
-        return sc.X @ cam_T_target @ se3.invert_T(sc.Y)
-    return sc.Y @ se3.invert_T(cam_T_target) @ se3.invert_T(sc.X)
-
-
 def _fully_visible(sc: Scenario, cam0_T_target: np.ndarray, margin_px: float) -> bool:
     from handeye_cli.core.render import visible_points
 
@@ -138,7 +125,8 @@ def _fully_visible(sc: Scenario, cam0_T_target: np.ndarray, margin_px: float) ->
     return True
 
 
-def _board_centre_m(board: BoardSpec) -> np.ndarray:
+def board_centre_m(board: BoardSpec) -> np.ndarray:
+    """Centre of the board's plate in the target frame (z = 0), metres."""
     x0, y0, x1, y1 = board.plate_extent_m()
     return np.array([(x0 + x1) / 2, (y0 + y1) / 2, 0.0])
 
@@ -151,7 +139,7 @@ def _sample_arm6_view(sc: Scenario, rng: np.random.Generator) -> np.ndarray:
     az = rng.uniform(-np.pi, np.pi)
     # camera position in the target frame: in front of the printed face (target -z)
     direction = np.array([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), -np.cos(tilt)])
-    centre = _board_centre_m(sc.board)
+    centre = board_centre_m(sc.board)
     cam_in_target = centre + d * direction
     z = centre - cam_in_target
     z /= np.linalg.norm(z)
@@ -191,10 +179,10 @@ def robot_stops(sc: Scenario, rng: np.random.Generator, margin_px: float = 8.0) 
             t = rb.cylinder_center_m + np.array([r * np.cos(a), r * np.sin(a), dz])
             yaw = rng.uniform(*rb.yaw_range_rad)
             P = se3.make_T(_parallel4_rotation(yaw, rb.flange_z), t)
-            C = _chain_cam_T_target(sc, P)
+            C = chain.cam_T_target(sc.configuration, sc.X, sc.Y, P)
         else:
             C = _sample_arm6_view(sc, rng)
-            P = _chain_base_T_flange(sc, C)
+            P = chain.base_T_flange(sc.configuration, sc.X, sc.Y, C)
         if _fully_visible(sc, C, margin_px):
             stops.append(P)
     return np.stack(stops)
@@ -273,7 +261,7 @@ def simulate_session(sc: Scenario, rng: np.random.Generator) -> Session:
 
     frames = []
     for i in range(n):
-        C0 = _chain_cam_T_target(sc, seen[i])
+        C0 = chain.cam_T_target(sc.configuration, sc.X, sc.Y, seen[i])
         cams = {
             cam.camera_id: se3.invert_T(c0_T_c) @ C0
             for cam, c0_T_c in zip(sc.cameras, sc.cam0_T_cams, strict=True)
@@ -356,8 +344,8 @@ def observe_corners(session: Session, frame: Frame, camera: CameraModel, rng: np
     """Board corners as a detector would report them, and the PnP board pose.
 
     Corners are the true projections plus ``corner_noise_px`` noise (8x as much
-    on a ``bad_detection`` outlier); the pose comes from ``cv2.solvePnP`` (IPPE,
-    then Levenberg-Marquardt refinement).
+    on a ``bad_detection`` outlier); the pose comes from ``pnp.pnp``, the
+    detector's own (IPPE, then Gauss-Newton on the distorted pixels).
 
     Returns
     -------
@@ -365,25 +353,17 @@ def observe_corners(session: Session, frame: Frame, camera: CameraModel, rng: np
         ``corners_px`` (N, 2), ``point_ids`` (N,), ``cam_T_target`` (4, 4),
         ``reproj_rms_px``.
     """
-    import cv2
+    from handeye_cli.core.pnp import pnp
 
     board = session.scenario.board
     obj = board.object_points()
     pts = camera.project(se3.apply_T(frame.cam_T_target[camera.camera_id], obj))
     sigma = session.scenario.errors.corner_noise_px * (8.0 if frame.outlier == "bad_detection" else 1.0)
     pts = pts + rng.normal(0.0, sigma, pts.shape)
-    K = np.asarray(camera.K, dtype=float)
-    dist = np.asarray(camera.dist, dtype=float)
-    if camera.distortion_model == "equidistant":
-        undist = cv2.fisheye.undistortPoints(pts.reshape(-1, 1, 2), K, dist, P=K).reshape(-1, 2)
-        dist_pnp = np.zeros(5)
-    else:
-        undist, dist_pnp = pts, dist
-    ok, rvec, tvec = cv2.solvePnP(obj, undist, K, dist_pnp, flags=cv2.SOLVEPNP_IPPE)
-    if not ok:
-        raise UnsolvableError(f"frame {frame.index}: solvePnP failed")
-    rvec, tvec = cv2.solvePnPRefineLM(obj, undist, K, dist_pnp, rvec, tvec)
-    cam_T_target = se3.make_T(se3.matrix_from_rotvec(rvec.ravel()), tvec.ravel())
+    found = pnp(camera, obj, pts)  # the detector's own PnP (core/pnp.py), for every lens model
+    if found is None:
+        raise UnsolvableError(f"frame {frame.index}: PnP failed")
+    cam_T_target = found[0]
     reproj = camera.project(se3.apply_T(cam_T_target, obj))
     rms = float(np.sqrt(np.mean(np.sum((reproj - pts) ** 2, axis=1))))
     return {

@@ -157,24 +157,7 @@ def build_poseset(raw, P, cov_P, C, cov_C, notes, source, provenance, configurat
     for key in ("dof", "constraints"):
         if raw.extra.get(key) is not None:
             out[key] = raw.extra[key]
-    indices = raw.indices if raw.indices is not None else list(range(len(P)))
-    frames = []
-    for k in range(len(P)):
-        frame: dict = {"index": int(indices[k])}
-        stamp = raw.stamps_s[k] if k < len(raw.stamps_s) else None
-        if raw.stamps_ns is not None:
-            frame["stamp_ns"] = int(raw.stamps_ns[k])
-        elif stamp is not None:
-            frame["stamp_ns"] = int(round(float(stamp) * 1e9))
-        frame["base_T_flange"] = pose_to_dict(P[k])
-        if cov_P is not None and cov_P[k] is not None:
-            frame["cov_base_T_flange"] = cov_P[k].tolist()
-        obs: dict = {"camera_id": "cam0", "cam_T_target": pose_to_dict(C[k])}
-        if cov_C is not None and cov_C[k] is not None:
-            obs["cov_cam_T_target"] = cov_C[k].tolist()
-        frame["observations"] = [obs]
-        frames.append(frame)
-    out["frames"] = frames
+    out["frames"] = _frames(raw, P, cov_P, C, cov_C)
     if raw.extra.get("dropped"):
         out["dropped"] = raw.extra["dropped"]
     if raw.extra.get("reference"):
@@ -185,6 +168,38 @@ def build_poseset(raw, P, cov_P, C, cov_C, notes, source, provenance, configurat
         for note in notes[1:]:
             log(f"  {note}")
     return out
+
+
+def _poses_as_dicts(T: np.ndarray) -> list[dict]:
+    """``pose_to_dict`` of every transform of a stack, converted in one go (100,000 poses in a second)."""
+    from handeye_cli.core.se3 import quat_xyzw_from_matrix
+
+    t = T[:, :3, 3].tolist()
+    q = quat_xyzw_from_matrix(T[:, :3, :3]).tolist()
+    return [{"translation_m": a, "quat_xyzw": b} for a, b in zip(t, q, strict=True)]
+
+
+def _frames(raw: fmt.RawPairs, P, cov_P, C, cov_C) -> list[dict]:
+    """The pose set's frames: index, stamp, robot pose and the cam0 observation (covariances carried)."""
+    indices = raw.indices if raw.indices is not None else list(range(len(P)))
+    robot, camera = _poses_as_dicts(P), _poses_as_dicts(C)
+    frames = []
+    for k in range(len(P)):
+        frame: dict = {"index": int(indices[k])}
+        stamp = raw.stamps_s[k] if k < len(raw.stamps_s) else None
+        if raw.stamps_ns is not None:
+            frame["stamp_ns"] = int(raw.stamps_ns[k])
+        elif stamp is not None:
+            frame["stamp_ns"] = int(round(float(stamp) * 1e9))
+        frame["base_T_flange"] = robot[k]
+        if cov_P is not None and cov_P[k] is not None:
+            frame["cov_base_T_flange"] = cov_P[k].tolist()
+        obs: dict = {"camera_id": "cam0", "cam_T_target": camera[k]}
+        if cov_C is not None and cov_C[k] is not None:
+            obs["cov_cam_T_target"] = cov_C[k].tolist()
+        frame["observations"] = [obs]
+        frames.append(frame)
+    return frames
 
 
 def raw_from_table(doc: dict, source: str) -> fmt.RawPairs:
@@ -285,7 +300,17 @@ def raw_from_csv(data: bytes, source: str) -> fmt.RawPairs:
             f"{source}: line 1: unknown CSV header; expected {','.join(CSV_QUAT_COLUMNS[:4])},... "
             "or stamp,flange_m00,...,target_m23 (docs/pose-pairs.md), or a pose stream t,x,y,z,qx,qy,qz,qw"
         )
-    P, C, stamps = [], [], []
+    fast = _csv_poses_fast(rows[1:], len(header), quat)
+    if fast is not None:
+        P, C, stamps = fast
+        return fmt.RawPairs(
+            kind=fmt.TABLE_CSV,
+            robot=P,
+            camera=C,
+            stamps_s=stamps,
+            configuration_hint="a CSV pose-pair table has no configuration; pass --configuration",
+        )
+    P, C, stamps = [], [], []  # row by row, for the message naming the first bad line
     for line, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):
             raise InputError(f"{source}: line {line}: expected {len(header)} values, got {len(row)}")
@@ -314,6 +339,40 @@ def raw_from_csv(data: bytes, source: str) -> fmt.RawPairs:
         stamps_s=stamps,
         configuration_hint="a CSV pose-pair table has no configuration; pass --configuration",
     )
+
+
+def _csv_poses_fast(body: list[list[str]], width: int, quat: bool) -> tuple | None:
+    """The CSV table's poses in one go (as ``pose_from_dict`` reads them, row by row); None when any
+    row would fail a check (a missing stamp, a bad number or pose), so that the row-by-row reading
+    names the line."""
+    from handeye_cli.core import se3
+
+    if not body or any(len(row) != width for row in body):
+        return None
+    try:
+        values = np.array(body, dtype=float)
+    except ValueError:
+        return None
+    stamps, poses = values[:, 0], values[:, 1:]
+    if not np.all(np.isfinite(poses)):
+        return None
+    half = poses.shape[1] // 2
+    out = []
+    for chunk in (poses[:, :half], poses[:, half:]):
+        if quat:
+            q = chunk[:, 3:]
+            if np.any(np.abs(np.linalg.norm(q, axis=-1) - 1.0) > 1e-3):
+                return None
+            out.append(se3.make_T(se3.matrix_from_quat_xyzw(q), chunk[:, :3]))
+            continue
+        R = chunk.reshape(-1, 3, 4)[:, :, :3].copy()
+        err = se3.orthonormality_error(R)
+        if np.any(err > se3.ORTHO_REFUSE_TOL) or np.any(np.linalg.det(R) < 0):
+            return None
+        tidy = err > 1e-12  # as check_rotation treats one rotation
+        R[tidy] = se3.project_to_SO3(R[tidy])
+        out.append(se3.make_T(R, chunk.reshape(-1, 3, 4)[:, :, 3]))
+    return out[0], out[1], stamps.tolist()
 
 
 def poseset_from_csv(

@@ -34,8 +34,6 @@ A camera is an entry of the manifest's ``cameras`` (``schemas/common.v1.json``
 
 from __future__ import annotations
 
-import base64
-import io
 import json
 import operator
 import os
@@ -43,114 +41,37 @@ import re
 import secrets
 import shutil
 import struct
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from mcap.records import Channel, Message
-from mcap.writer import CompressionType
 
 from handeye_cli import model
 from handeye_cli.errors import InputError
-from handeye_cli.io import artefact, mcap_codec, yaml_codec
+from handeye_cli.io import artefact, recording_mcap, yaml_codec
 from handeye_cli.io import schema as schema_mod
+from handeye_cli.io.recording_mcap import (  # noqa: F401  (re-exported: the MCAP layout's names)
+    CAMERA_CALIBRATION_SCHEMA,
+    CHUNK_SIZE,
+    COMPRESSED_IMAGE_SCHEMA,
+    COMPRESSION,
+    FOXGLOVE_DISTORTION,
+    MANIFEST_TOPIC,
+    POSE_IN_FRAME_SCHEMA,
+    ROBOT_POSE_TOPIC,
+    calibration_topic,
+    image_topic,
+    optical_frame,
+)
 
-#: Chunk size of recording files, bytes: a few images per chunk keeps seeking in Foxglove quick.
-CHUNK_SIZE = 1024 * 1024
-#: Compression of recording files (see the module docstring).
-COMPRESSION = CompressionType.ZSTD
-
-MANIFEST_TOPIC = "/handeye/recording"
-ROBOT_POSE_TOPIC = "/robot/pose"
 #: Files and folders of a recording folder; anything else in a target folder stops a rewrite.
 FOLDER_ENTRIES = ("cameras.yaml", "images", "poses.yaml", "recording.yaml")
 
-#: Our distortion model -> Foxglove's name for it (a zero-coefficient plumb_bob is no distortion).
-FOXGLOVE_DISTORTION = {
-    "none": "plumb_bob",
-    "plumb_bob": "plumb_bob",
-    "rational_polynomial": "rational_polynomial",
-    "equidistant": "kannala_brandt",
-}
-_FROM_FOXGLOVE = {theirs: ours for ours, theirs in FOXGLOVE_DISTORTION.items() if ours != "none"}
 #: Image format -> (leading bytes of such a file, file suffix in a folder).
 IMAGE_FORMATS = {"jpeg": (b"\xff\xd8\xff", "jpg"), "png": (b"\x89PNG\r\n\x1a\n", "png")}
 
 _CAMERA_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
-_IMAGE_TOPIC = re.compile(r"^/(?P<camera>[A-Za-z][A-Za-z0-9_]*)/image/compressed$")
-_CALIBRATION_TOPIC = re.compile(r"^/(?P<camera>[A-Za-z][A-Za-z0-9_]*)/calibration$")
-
-_NUMBERS = {"type": "array", "items": {"type": "number"}}
-
-#: JSON Schema of ``foxglove.CompressedImage`` (fields of Foxglove's published schema).
-COMPRESSED_IMAGE_SCHEMA = {
-    "title": "foxglove.CompressedImage",
-    "description": "A compressed image",
-    "type": "object",
-    "properties": {
-        "timestamp": mcap_codec.FOXGLOVE_TIME_SCHEMA,
-        "frame_id": {"type": "string"},
-        # contentEncoding tells Foxglove to decode the JSON string into the image bytes
-        "data": {"type": "string", "contentEncoding": "base64"},
-        "format": {"type": "string"},
-    },
-    "required": ["timestamp", "frame_id", "data", "format"],
-}
-
-#: JSON Schema of ``foxglove.CameraCalibration``.
-CAMERA_CALIBRATION_SCHEMA = {
-    "title": "foxglove.CameraCalibration",
-    "description": "Camera calibration parameters",
-    "type": "object",
-    "properties": {
-        "timestamp": mcap_codec.FOXGLOVE_TIME_SCHEMA,
-        "frame_id": {"type": "string"},
-        "width": {"type": "integer", "minimum": 0},
-        "height": {"type": "integer", "minimum": 0},
-        "distortion_model": {"type": "string"},
-        "D": _NUMBERS,
-        "K": {**_NUMBERS, "minItems": 9, "maxItems": 9},
-        "R": {**_NUMBERS, "minItems": 9, "maxItems": 9},
-        "P": {**_NUMBERS, "minItems": 12, "maxItems": 12},
-    },
-}
-
-#: JSON Schema of ``foxglove.PoseInFrame``.
-POSE_IN_FRAME_SCHEMA = {
-    "title": "foxglove.PoseInFrame",
-    "description": "A timestamped pose for an object or reference frame in 3D space",
-    "type": "object",
-    "properties": {
-        "timestamp": mcap_codec.FOXGLOVE_TIME_SCHEMA,
-        "frame_id": {"type": "string"},
-        "pose": {
-            "title": "foxglove.Pose",
-            "type": "object",
-            "properties": {
-                "position": mcap_codec.vector_schema("foxglove.Vector3", "xyz"),
-                "orientation": mcap_codec.vector_schema("foxglove.Quaternion", "xyzw"),
-            },
-            "required": ["position", "orientation"],
-        },
-    },
-    "required": ["timestamp", "frame_id", "pose"],
-}
-
-
-def image_topic(camera_id: str) -> str:
-    """Topic of a camera's compressed images."""
-    return f"/{camera_id}/image/compressed"
-
-
-def calibration_topic(camera_id: str) -> str:
-    """Topic of a camera's intrinsics."""
-    return f"/{camera_id}/calibration"
-
-
-def optical_frame(camera_id: str) -> str:
-    """Frame id of a camera's images (x right, y down, z forward)."""
-    return f"{camera_id}_optical"
 
 
 @dataclass(frozen=True)
@@ -255,96 +176,6 @@ def _prepare(
     return _Recording(manifest, list(cameras), calibrations, checked_images, poses, base_frame, flange_frame)
 
 
-def _calibration_message(camera_id: str, calibration: dict, stamp_ns: int) -> dict:
-    frame_id = optical_frame(camera_id)
-    return {"timestamp": mcap_codec.foxglove_time(stamp_ns), "frame_id": frame_id, **calibration}
-
-
-def _pose_message(stamp_ns: int, frame_id: str, pose: dict) -> dict:
-    t = pose["translation_m"]
-    q = pose["quat_xyzw"]
-    return {
-        "timestamp": mcap_codec.foxglove_time(stamp_ns),
-        "frame_id": frame_id,
-        "pose": {
-            "position": {"x": t[0], "y": t[1], "z": t[2]},
-            "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]},
-        },
-    }
-
-
-def _image_message(stamp_ns: int, camera_id: str, fmt: str, data: bytes) -> dict:
-    return {
-        "timestamp": mcap_codec.foxglove_time(stamp_ns),
-        "frame_id": optical_frame(camera_id),
-        "data": base64.b64encode(data).decode("ascii"),
-        "format": fmt,
-    }
-
-
-def _encode_mcap(rec: _Recording, manifest_schema: dict | None) -> bytes:
-    buffer = io.BytesIO()
-    writer = mcap_codec.new_writer(buffer, compression=COMPRESSION, chunk_size=CHUNK_SIZE)
-    schema_ids: dict[str, int] = {}
-
-    def channel(topic: str, name: str, schema: dict) -> int:
-        if name not in schema_ids:
-            schema_ids[name] = writer.register_schema(
-                name=name, encoding="jsonschema", data=mcap_codec.encode_json(schema)
-            )
-        return writer.register_channel(
-            topic=topic, message_encoding="json", schema_id=schema_ids[name], metadata={}
-        )
-
-    _, version = schema_mod.parse_schema_id(rec.manifest["schema"], "manifest")
-    if manifest_schema is None:
-        manifest_schema = schema_mod.load_schema("recording", version)
-    manifest_channel = channel(MANIFEST_TOPIC, f"handeye.recording.v{version}", manifest_schema)
-    calibration_channels = [
-        channel(calibration_topic(c["camera_id"]), "foxglove.CameraCalibration", CAMERA_CALIBRATION_SCHEMA)
-        for c in rec.cameras
-    ]
-    image_channels = {
-        c["camera_id"]: channel(
-            image_topic(c["camera_id"]), "foxglove.CompressedImage", COMPRESSED_IMAGE_SCHEMA
-        )
-        for c in rec.cameras
-    }
-    pose_channel = channel(ROBOT_POSE_TOPIC, "foxglove.PoseInFrame", POSE_IN_FRAME_SCHEMA)
-    tf_channel = channel(mcap_codec.TF_TOPIC, "foxglove.FrameTransform", mcap_codec.FRAME_TRANSFORM_SCHEMA)
-
-    stamps = [s for s, *_ in rec.images] + [s for s, _ in rec.poses]
-    start_ns = min(stamps, default=0)
-    # (log time, rank, index): equal stamps go manifest, calibrations, tf, robot pose, images,
-    # each in input order, so the file is in log-time order and its bytes depend on the inputs only.
-    events = [(start_ns, 0, 0)]
-    events += [(start_ns, 1, i) for i in range(len(rec.cameras))]
-    events += [(stamp, rank, i) for i, (stamp, _) in enumerate(rec.poses) for rank in (2, 3)]
-    events += [(stamp, 4, i) for i, (stamp, *_) in enumerate(rec.images)]
-    sequences: dict[int, int] = {}
-    for stamp, rank, i in sorted(events):
-        if rank == 0:
-            channel_id, message = manifest_channel, rec.manifest
-        elif rank == 1:
-            camera_id = rec.cameras[i]["camera_id"]
-            channel_id = calibration_channels[i]
-            message = _calibration_message(camera_id, rec.calibrations[i], stamp)
-        elif rank == 2:
-            channel_id = tf_channel
-            message = mcap_codec.frame_transform(stamp, rec.base_frame, rec.flange_frame, rec.poses[i][1])
-        elif rank == 3:
-            channel_id, message = pose_channel, _pose_message(stamp, rec.base_frame, rec.poses[i][1])
-        else:
-            _, camera_id, fmt, data = rec.images[i]
-            channel_id, message = image_channels[camera_id], _image_message(stamp, camera_id, fmt, data)
-        sequence = sequences.get(channel_id, 0)
-        sequences[channel_id] = sequence + 1
-        data = mcap_codec.encode_json(message)
-        writer.add_message(channel_id, log_time=stamp, data=data, publish_time=stamp, sequence=sequence)
-    writer.finish()
-    return buffer.getvalue()
-
-
 def write_recording_mcap(
     path: str | os.PathLike[str],
     *,
@@ -385,7 +216,7 @@ def write_recording_mcap(
     """
     rec = _prepare(manifest, cameras, images, robot_poses, base_frame, flange_frame)
     _check_references(rec.manifest, [image_topic(camera["camera_id"]) for camera in rec.cameras])
-    artefact.atomic_write_bytes(path, _encode_mcap(rec, manifest_schema))
+    artefact.atomic_write_bytes(path, recording_mcap.encode_mcap(rec, manifest_schema))
 
 
 def _is_recording_folder(directory: Path) -> bool:
@@ -533,136 +364,6 @@ def write_recording_folder(
         if isinstance(err, OSError):
             raise InputError(f"{target}: cannot write ({err.strerror or err})") from err
         raise
-
-
-def _read_mcap_records(path: str | os.PathLike[str]) -> Iterator[Channel | Message]:
-    source = os.fspath(path)
-    try:
-        handle = open(path, "rb")  # opened apart from the with below, to name the errors
-    except FileNotFoundError as err:
-        raise InputError(f"{source}: no such file") from err
-    except OSError as err:
-        raise InputError(f"{source}: cannot read ({err.strerror or err})") from err
-    channels: dict[int, Channel] = {}
-    with handle:
-        for record in mcap_codec.read_records(handle, source):
-            if isinstance(record, Channel):
-                channels[record.id] = record
-                yield record
-            elif isinstance(record, Message):
-                if record.channel_id not in channels:
-                    raise InputError(
-                        f"{source}: MCAP file is truncated or corrupt "
-                        f"(message on channel {record.channel_id}, which is never defined)"
-                    )
-                yield record
-
-
-def _camera_from(camera_id: str, message: dict) -> dict:
-    model_name = message["distortion_model"]
-    if model_name not in _FROM_FOXGLOVE:
-        raise ValueError(f"distortion model {model_name!r} is not one of {', '.join(_FROM_FOXGLOVE)}")
-    K = message["K"]
-    return {
-        "camera_id": camera_id,
-        "width_px": message["width"],
-        "height_px": message["height"],
-        "K": [K[0:3], K[3:6], K[6:9]],
-        "distortion_model": _FROM_FOXGLOVE[model_name],
-        "dist": message["D"],
-    }
-
-
-def _stamp_of(message: dict) -> int:
-    return message["timestamp"]["sec"] * 1_000_000_000 + message["timestamp"]["nsec"]
-
-
-def _iter_images(path: str | os.PathLike[str]) -> Iterator[tuple[int, str, str, bytes]]:
-    cameras: dict[int, str] = {}
-    for record in _read_mcap_records(path):
-        if isinstance(record, Channel):
-            match = _IMAGE_TOPIC.match(record.topic)
-            if match:
-                cameras[record.id] = match["camera"]
-        elif record.channel_id in cameras:
-            message = json.loads(record.data)
-            data = base64.b64decode(message["data"])
-            yield _stamp_of(message), cameras[record.channel_id], message["format"], data
-
-
-def read_recording_mcap(
-    path: str | os.PathLike[str],
-) -> tuple[dict, list[dict], Iterator[tuple[int, str, str, bytes]], list[tuple[int, np.ndarray]]]:
-    """Read back a recording written by :func:`write_recording_mcap`.
-
-    Stamps come from the messages' ``timestamp``, not the MCAP log time
-    (docs/recordings.md#stamps). The images are read lazily, in a second pass over the
-    file, so a session's images need not all sit in memory.
-
-    Parameters
-    ----------
-    path : str or PathLike
-        The ``.mcap`` file.
-
-    Returns
-    -------
-    manifest : dict
-        The recording artefact, not yet validated.
-    cameras : list of dict
-        ``{camera_id, width_px, height_px, K, distortion_model, dist}`` per
-        camera in channel order, from the calibration channels (a camera written
-        with ``none`` reads back as ``plumb_bob`` with zero coefficients; the
-        manifest keeps the full entries).
-    images : iterator of (int, str, str, bytes)
-        ``(stamp_ns, camera_id, format, data)`` in log-time order.
-    robot_poses : list of (int, ndarray, shape (4, 4))
-        ``(stamp_ns, base_T_flange)``, flange in base, metres.
-
-    Raises
-    ------
-    InputError
-        If the file is damaged or lacks the manifest or a camera's calibration.
-    """
-    source = os.fspath(path)
-    topics: dict[int, str] = {}
-    manifest = None
-    cameras: dict[str, dict] = {}
-    image_cameras: list[str] = []
-    poses: list[tuple[int, np.ndarray]] = []
-    for record in _read_mcap_records(path):
-        if isinstance(record, Channel):
-            topics[record.id] = record.topic
-            match = _IMAGE_TOPIC.match(record.topic)
-            if match:
-                image_cameras.append(match["camera"])
-            continue
-        topic = topics[record.channel_id]
-        calibration = _CALIBRATION_TOPIC.match(topic)
-        try:
-            if topic == MANIFEST_TOPIC:
-                manifest = json.loads(record.data)
-            elif calibration and calibration["camera"] not in cameras:
-                cameras[calibration["camera"]] = _camera_from(calibration["camera"], json.loads(record.data))
-            elif topic == ROBOT_POSE_TOPIC:
-                message = json.loads(record.data)
-                p, q = message["pose"]["position"], message["pose"]["orientation"]
-                pose = {"translation_m": [p[k] for k in "xyz"], "quat_xyzw": [q[k] for k in "xyzw"]}
-                where = f"{source}: {ROBOT_POSE_TOPIC} message {len(poses)}"
-                poses.append((_stamp_of(message), model.pose_from_dict(pose, where)))
-        except (KeyError, TypeError, ValueError) as err:
-            # a file from another writer: name the topic rather than fail with a bare KeyError
-            raise InputError(f"{source}: topic '{topic}': unexpected message content ({err!r})") from err
-
-    present = ", ".join(sorted(set(topics.values()))) or "no channels"
-    if manifest is None:
-        raise InputError(f"{source}: no messages on topic '{MANIFEST_TOPIC}' (present: {present})")
-    for camera_id in image_cameras:
-        if camera_id not in cameras:
-            topic = calibration_topic(camera_id)
-            raise InputError(
-                f"{source}: no messages on topic '{topic}' for camera {camera_id} (present: {present})"
-            )
-    return manifest, list(cameras.values()), _iter_images(path), poses
 
 
 def read_manifest(path: str | os.PathLike[str]) -> dict | None:

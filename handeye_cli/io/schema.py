@@ -23,6 +23,7 @@ import functools
 import json
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -110,6 +111,22 @@ def _validator(schema_dir: Path, kind: str, version: int) -> jsonschema.Draft202
     return jsonschema.Draft202012Validator(json.loads(catalog.raw[kind, version]), registry=catalog.registry)
 
 
+@functools.cache
+def _compiled(schema_dir: Path, kind: str, version: int) -> Callable[[object], bool] | None:
+    """The kind's schema compiled once per process (``schema_compile.py``), None if it cannot be.
+
+    Measured on a 200-image detections document: jsonschema 4.4 s, the compiled predicate
+    a few hundredths of that (bench/bench_detect.py's recording, issue 13).
+    """
+    from handeye_cli.io.schema_compile import Unsupported, compile_schema
+
+    catalog = _catalog(schema_dir)
+    try:
+        return compile_schema(json.loads(catalog.raw[kind, version]), catalog.registry)
+    except Unsupported:
+        return None
+
+
 def load_schema(kind: str, version: int, schema_dir: str | Path | None = None) -> dict:
     """Return the JSON Schema of ``handeye/<kind>/<version>`` as a fresh dict.
 
@@ -190,6 +207,9 @@ def _check_json_values(value: object, source: str, parts: tuple[str | int, ...] 
             _check_json_values(item, source, (*parts, key))
     elif kind is list:
         for i, item in enumerate(value):
+            # plain finite numbers, the bulk of an artefact, without a call each
+            if type(item) is float and math.isfinite(item) or type(item) is int:
+                continue
             _check_json_values(item, source, (*parts, i))
     elif kind is float:
         if not math.isfinite(value):
@@ -275,7 +295,8 @@ def find_poses(doc: dict) -> list[PoseRef]:
                 visit(item, (*parts, key), stamp, oid)
         elif isinstance(value, list):
             for i, item in enumerate(value):
-                visit(item, (*parts, i), stamp, oid)
+                if isinstance(item, (dict, list)):  # scalars hold no pose: no call for each number
+                    visit(item, (*parts, i), stamp, oid)
 
     def _pose_or_stack(
         item: object, parts: tuple[str | int, ...], match: re.Match, stamp: int, oid: str | None
@@ -345,9 +366,12 @@ def validate(
         raise InputError(f"{source}: unknown schema {doc['schema']!r} (this handeye reads {reads})")
 
     _check_json_values(doc, source)
-    error = jsonschema.exceptions.best_match(_validator(directory, doc_kind, version).iter_errors(doc))
-    if error is not None:
-        raise InputError(f"{_where(source, tuple(error.absolute_path))}: {_one_line(error.message)}")
+    accepts = _compiled(directory, doc_kind, version)
+    # the compiled predicate answers fast; jsonschema, only when it says no, words the message
+    if accepts is None or not accepts(doc):
+        error = jsonschema.exceptions.best_match(_validator(directory, doc_kind, version).iter_errors(doc))
+        if error is not None:
+            raise InputError(f"{_where(source, tuple(error.absolute_path))}: {_one_line(error.message)}")
     for pose in find_poses(doc):
         model.pose_from_dict(pose.value, _where(source, pose.path))
     return doc

@@ -29,7 +29,10 @@ recursive alias is refused, and integers are limited to 64 bits (:data:`MAX_INT`
 
 from __future__ import annotations
 
+import io
+import math
 import re
+from collections.abc import Iterator
 
 import yaml
 
@@ -203,17 +206,92 @@ def dump(doc: dict) -> bytes:
         The YAML document, ending in a newline.
     """
     fast = _CDumper is not None and _libyaml_safe(doc)
+    style = {"allow_unicode": True, "width": WIDTH, "indent": 2, "line_break": "\n", "encoding": "utf-8"}
+    if fast and _plain(doc):
+        # the events PyYAML's representer and serializer would make, streamed to libyaml without the
+        # node tree (which takes a gigabyte for a calibration of 100,000 poses)
+        stream = io.BytesIO()
+        dumper = _CDumper(stream, **style)
+        try:
+            dumper.emit(yaml.StreamStartEvent(encoding="utf-8"))
+            dumper.emit(yaml.DocumentStartEvent(explicit=None, version=None, tags=None))
+            for event in _events(doc, dumper.resolve):
+                dumper.emit(event)
+            dumper.emit(yaml.DocumentEndEvent(explicit=None))
+            dumper.emit(yaml.StreamEndEvent())
+        finally:
+            dumper.dispose()
+        return stream.getvalue()
     return yaml.dump(
-        doc,
-        Dumper=_CDumper if fast else _Dumper,
-        sort_keys=False,
-        default_flow_style=False,
-        allow_unicode=True,
-        width=WIDTH,
-        indent=2,
-        line_break="\n",
-        encoding="utf-8",
+        doc, Dumper=_CDumper if fast else _Dumper, sort_keys=False, default_flow_style=False, **style
     )
+
+
+_SCALAR_TAGS = {str: "str", int: "int", bool: "bool", type(None): "null", float: "float"}
+
+
+def _plain(doc: object) -> bool:
+    """Only dicts, lists and JSON scalars, by exact type (anything else goes through the representer)."""
+    stack = [doc]
+    while stack:
+        item = stack.pop()
+        kind = type(item)
+        if kind is dict:
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif kind is list:
+            stack.extend(item)
+        elif kind not in _SCALAR_TAGS:
+            return False
+    return True
+
+
+def _float_text(value: float) -> str:
+    """``SafeRepresenter.represent_float``'s text."""
+    if value != value:
+        return ".nan"
+    if value in (math.inf, -math.inf):
+        return ".inf" if value > 0 else "-.inf"
+    text = repr(value).lower()
+    return text.replace("e", ".0e", 1) if "." not in text and "e" in text else text
+
+
+def _events(data: object, resolve) -> Iterator[yaml.Event]:
+    """The events ``_Dumper`` emits for ``data`` (aliases ignored, keys in order): the representer's
+    nodes (:func:`_represent_list`, :func:`_represent_str`) as the serializer turns them into events."""
+    kind = type(data)
+    if kind is dict:
+        yield yaml.MappingStartEvent(None, "tag:yaml.org,2002:map", True, flow_style=False)
+        for key, value in data.items():
+            yield from _events(key, resolve)
+            yield from _events(value, resolve)
+        yield yaml.MappingEndEvent()
+        return
+    if kind is list:
+        flow = all(not isinstance(item, (list, dict)) for item in data)
+        yield yaml.SequenceStartEvent(None, "tag:yaml.org,2002:seq", True, flow_style=flow)
+        for item in data:
+            yield from _events(item, resolve)
+        yield yaml.SequenceEndEvent()
+        return
+    style = None
+    if kind is str:
+        text = data
+        style = '"' if any(ch in _YAML_BREAKS for ch in data) else None
+    elif kind is float:
+        text = _float_text(data)
+    elif kind is bool:
+        text = "true" if data else "false"
+    elif data is None:
+        text = "null"
+    else:
+        text = str(data)
+    tag = f"tag:yaml.org,2002:{_SCALAR_TAGS[kind]}"
+    implicit = (
+        tag == resolve(yaml.ScalarNode, text, (True, False)),
+        tag == resolve(yaml.ScalarNode, text, (False, True)),
+    )
+    yield yaml.ScalarEvent(None, tag, implicit, text, style=style)
 
 
 def load(data: bytes, source: str) -> dict:

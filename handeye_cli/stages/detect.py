@@ -150,9 +150,10 @@ def run(
         context = multiprocessing.get_context("forkserver")
         executor = ProcessPoolExecutor(options.jobs, mp_context=context, initializer=_one_thread)
         # The robot poses are read while the workers detect (the main process mostly waits for
-        # them); each read opens the recording's files on its own. Profiled on 200 simulated
-        # 1280x960 images with 50 Hz poses (bench/bench_detect.py): 8.2 s of reading poses
-        # against 11.8 s of decoding and detecting.
+        # them); each read opens the recording's files on its own. On 200 simulated 1280x960
+        # images with 50 Hz poses (bench/bench_detect.py): 0.6-0.9 CPU s of reading 18,000 poses
+        # through the chunk index (mcap_index.py; 2-8 s through mcap's reader) against ~5 s of
+        # decoding and detecting.
         reader = ThreadPoolExecutor(1)
         poses_future = reader.submit(recording.robot_poses)
         reader.shutdown(wait=False)  # the submitted read still runs to its end
@@ -184,29 +185,12 @@ def run(
         np.asarray(stamps), robot_t, robot_P, max_dt_ns=int(options.max_dt_ms * 1e6), offset_ns=offset_ns
     )
     moving = matched.moving(options.max_speed_mm_s / 1e3, np.deg2rad(options.max_speed_deg_s))
-    indices = _frame_indices(stamps, int(options.sync_tol_ms * 1e6))
-    frames = []
-    for k, (t, cid, res) in enumerate(zip(stamps, cam_ids, results, strict=True)):
-        entry: dict = {"index": indices[k], "stamp_ns": int(t), "camera_id": cid, **res}
-        entry["robot_dt_ms"] = float(min(matched.dt_ns[k], 10**15) / 1e6)
-        # invented stamps say nothing of the robot's motion: static, timing unknown (never "moving")
-        entry["moving"] = bool(moving[k]) and timing_known
-        if not timing_known:
-            entry["timing"] = "unknown"
-        entry["source"] = sources[k]
-        if matched.ok[k]:
-            entry["base_T_flange"] = pose_to_dict(matched.base_T_flange[k])
-        elif entry["status"] == "ok":
-            # never paired with the wrong pose: no robot sample within tolerance
-            entry["status"], entry["reason"] = "failed", "no_robot_pose"
-            entry["detail"] = (
-                f"nearest robot pose {matched.dt_ns[k] / 1e6:.1f} ms away (--max-dt-ms {options.max_dt_ms})"
-            )
-            entry.pop("cam_T_target", None)
-        frames.append(entry)
+    # invented stamps say nothing of the robot's motion: static, timing unknown (never "moving")
+    moving = moving & timing_known
+    frames = _entries(stamps, cam_ids, results, sources, matched, moving, timing_known, options)
     if board.half_turn_symmetric:
         _resolve_half_turn(frames, board, configuration)
-    _add_stereo(frames, cameras, known_cameras or [], board)
+    _add_stereo(frames, cameras, known_cameras or [], board, recording.source)
     if not any(f["status"] == "ok" for f in frames):
         reasons = sorted({f.get("reason", "") for f in frames})
         found = _found_instead(not_found, board) if not any(r["status"] == "ok" for r in results) else None
@@ -227,6 +211,30 @@ def run(
     doc["frames"] = frames
     doc["provenance"] = provenance
     return doc
+
+
+def _entries(stamps, cam_ids, results, sources, matched, moving, timing_known: bool, options) -> list[dict]:
+    """The detections' frame entries: each result with its frame index, robot pose and motion flags."""
+    indices = _frame_indices(stamps, int(options.sync_tol_ms * 1e6))
+    frames = []
+    for k, (t, cid, res) in enumerate(zip(stamps, cam_ids, results, strict=True)):
+        entry: dict = {"index": indices[k], "stamp_ns": int(t), "camera_id": cid, **res}
+        entry["robot_dt_ms"] = float(min(matched.dt_ns[k], 10**15) / 1e6)
+        entry["moving"] = bool(moving[k])
+        if not timing_known:
+            entry["timing"] = "unknown"
+        entry["source"] = sources[k]
+        if matched.ok[k]:
+            entry["base_T_flange"] = pose_to_dict(matched.base_T_flange[k])
+        elif entry["status"] == "ok":
+            # never paired with the wrong pose: no robot sample within tolerance
+            entry["status"], entry["reason"] = "failed", "no_robot_pose"
+            entry["detail"] = (
+                f"nearest robot pose {matched.dt_ns[k] / 1e6:.1f} ms away (--max-dt-ms {options.max_dt_ms})"
+            )
+            entry.pop("cam_T_target", None)
+        frames.append(entry)
+    return frames
 
 
 def _found_instead(tasks: list[_Task], board: BoardSpec) -> str | None:
@@ -288,7 +296,7 @@ def _resolve_half_turn(frames: list[dict], board: BoardSpec, configuration: str)
 
 
 def _add_stereo(
-    frames: list[dict], cameras: dict[str, CameraModel], known: list[dict], board: BoardSpec
+    frames: list[dict], cameras: dict[str, CameraModel], known: list[dict], board: BoardSpec, source: str
 ) -> None:
     """The binocular measurement (the lychee paper's): cam0's board pose from corners triangulated with cam1.
 
@@ -298,12 +306,11 @@ def _add_stereo(
     from types import SimpleNamespace
 
     from handeye_cli.core.detect import triangulate_board
-    from handeye_cli.model import pose_from_dict
+    from handeye_cli.io.views import Rig
 
-    rig = {c["camera_id"]: c["cam0_T_cam"] for c in known if "cam0_T_cam" in c}
-    if "cam1" not in rig or "cam0" not in cameras or "cam1" not in cameras:
+    cam0_T_cam1 = Rig.from_cameras(known, source).pose("cam1")
+    if cam0_T_cam1 is None or "cam0" not in cameras or "cam1" not in cameras:
         return
-    cam0_T_cam1 = pose_from_dict(rig["cam1"], "cam1.cam0_T_cam")
     by_frame: dict[int, dict[str, dict]] = {}
     for f in frames:
         if f["status"] == "ok":
@@ -327,6 +334,44 @@ def _add_stereo(
             "cam0_T_target": pose_to_dict(T),
             "rms_mm": float(rms_m * 1e3),
         }
+
+
+def board_and_configuration(
+    manifest: dict, source: str, board: BoardSpec | None, configuration: str | None
+) -> tuple[BoardSpec, str]:
+    """The board and configuration of a run: the ones given, else the recording manifest's.
+
+    Raises
+    ------
+    InputError
+        Naming ``source`` when neither is given nor in the manifest (before the recording is opened).
+    """
+    if board is None:
+        if "board" not in manifest:
+            raise InputError(f"{source}: the recording does not describe its board; pass --board board.yaml")
+        from handeye_cli.convert import board_from_dict
+
+        board = board_from_dict(manifest["board"])
+    configuration = configuration or manifest.get("configuration")
+    if configuration is None:
+        raise InputError(
+            f"{source}: the recording does not say eye_in_hand or eye_to_hand; pass --configuration"
+        )
+    return board, configuration
+
+
+def known_cameras(manifest: dict, rig: dict | None, rig_file_wins: bool) -> list[dict]:
+    """The manifest's camera entries, else the reader's rig (``camera_id -> cam0_T_cam``, a Kalibr camchain's).
+
+    With ``rig_file_wins`` (an ``--intrinsics`` file was given), the rig's transforms replace the
+    manifest's and its other cameras are added.
+    """
+    entries = [{"camera_id": cid, "cam0_T_cam": pose_to_dict(T)} for cid, T in sorted((rig or {}).items())]
+    known = manifest.get("cameras") or entries
+    if rig_file_wins and rig:
+        by_id = {e["camera_id"]: e for e in entries}
+        known = [{**c, **by_id.pop(c["camera_id"], {})} for c in known] + list(by_id.values())
+    return known
 
 
 def _camera_entries(cameras: dict[str, CameraModel], known: list[dict]) -> list[dict]:

@@ -22,13 +22,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handeye_cli.convert import UNKNOWNS
 from handeye_cli.core import evaluate as ev
 from handeye_cli.core.solve import SOLVERS
 from handeye_cli.errors import HandeyeError, InputError
-from handeye_cli.model import Configuration, pose_from_dict, schema_id
+from handeye_cli.io.views import Calibration
+from handeye_cli.model import Configuration, schema_id
 from handeye_cli.stages import evaluate_cv as cvs
 from handeye_cli.stages import solve as solve_stage
+from handeye_cli.stages.evaluate_crlb import crlb_section
 from handeye_cli.stages.evaluate_measure import PoseData, measure, pose_data, rms, summary_figures
 
 
@@ -39,6 +40,7 @@ class EvaluateOptions:
     Attributes
     ----------
     cv : str
+        ``auto`` (leave-one-out when the refits are linearised, else at most 10 re-solved folds),
         ``loo``, ``kfold:K`` or ``none``.
     solvers : tuple of str
         Solvers to compare (each of :data:`handeye_cli.core.solve.SOLVERS`); empty: no comparison.
@@ -49,13 +51,16 @@ class EvaluateOptions:
     refit : str
         How the folds and the curve's subsets are solved (:data:`handeye_cli.stages.evaluate_cv.REFITS`):
         ``linearised`` from the full solution, or ``exact`` (re-solved from scratch).
+    crlb : bool
+        Add the Cramer-Rao bound of the set's geometry (``crlb``, :mod:`handeye_cli.stages.evaluate_crlb`).
     """
 
-    cv: str = "loo"
+    cv: str = "auto"
     solvers: tuple[str, ...] = ()
     seed: int = 0
     curve: bool = True
     refit: str = "linearised"
+    crlb: bool = False
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -173,6 +178,71 @@ def _scene(X: np.ndarray, Y: np.ndarray, data: PoseData) -> Scene:
     )
 
 
+def _unknowns(calibration: dict, poseset: dict, names: dict[str, str]) -> tuple[np.ndarray, np.ndarray]:
+    """X and Y of the calibration, after checking it is for the pose set's configuration."""
+    cal = Calibration.from_doc(calibration, names["calibration"])
+    cfg = cal.configuration
+    if Configuration(poseset["configuration"]) is not cfg:
+        raise InputError(
+            f"{names['calibration']}: a calibration for {cfg.value}, but {names['poses']} is "
+            f"{poseset['configuration']}"
+        )
+    missing = [k for k, T in ((cal.x_key, cal.X), (cal.y_key, cal.Y)) if T is None]
+    if missing:
+        raise InputError(
+            f"{names['calibration']}: {cfg.value} needs {cal.x_key} and {cal.y_key}; missing {missing[0]}"
+        )
+    return np.array(cal.X), np.array(cal.Y)
+
+
+def _metrics(calibration: dict, data: PoseData, m: dict) -> dict:
+    """The headline figures of the report."""
+    metrics: dict = {
+        "configuration": data.arrays.configuration.value,
+        "dof": data.dof,
+        "solver": calibration["solver"],
+        "n_poses": len(data.arrays.indices),
+        "loop_rot_rms_deg": rms(m["loop_rot_deg"]),
+        "loop_rot_max_deg": float(m["loop_rot_deg"].max()),
+        "loop_trans_rms_mm": rms(m["loop_trans_mm"]),
+        "loop_trans_max_mm": float(m["loop_trans_mm"].max()),
+    }
+    for key in ("reproj_rms_px", "reproj_max_px", "reproj_rms_px_by_camera", "n_corners"):
+        if key in m:
+            metrics[key] = m[key]
+    rp = m["repeat"]
+    metrics["repeat_positioning"] = {
+        "point": data.board_point_name,
+        "point_in_target_m": [float(v) for v in data.board_point_m],
+        "frame": rp.frame,
+        "rms_mm": rp.rms_mm,
+        "max_mm": rp.max_mm,
+    }
+    ortho = (calibration.get("diagnostics") or {}).get("raw_orthogonality")
+    if ortho is not None:
+        metrics["raw_orthogonality"] = ortho
+    if "truth" in m:
+        metrics["error_vs_truth"] = {"source": data.truth["source"], **m["truth"]}
+    return metrics
+
+
+def _per_pose(poseset: dict, data: PoseData, m: dict, held: dict[int, dict]) -> list[dict]:
+    """One row per pose, with the frame's source (image file, or topic and stamp) when the set has it."""
+    sources = {f["index"]: f["source"] for f in poseset["frames"] if "source" in f}
+    rows = []
+    for i, index in enumerate(data.arrays.indices):
+        row = {"index": index}
+        if index in sources:
+            row["source"] = sources[index]
+        row.update({"rot_deg": float(m["loop_rot_deg"][i]), "trans_mm": float(m["loop_trans_mm"][i])})
+        if m.get("reproj_px") and m["reproj_px"][i] is not None:
+            row["reproj_rms_px"] = m["reproj_px"][i]
+        row["repeat_mm"] = float(m["repeat"].deviation_mm[i])
+        row.update(held.get(index, {}))
+        rows.append(row)
+    return rows
+
+
 def run(
     calibration: dict,
     poseset: dict,
@@ -212,51 +282,11 @@ def run(
         on the configuration, or a ``--cv`` or point id is invalid.
     """
     source = names["poses"]
-    cfg = Configuration(calibration["configuration"])
-    if Configuration(poseset["configuration"]) is not cfg:
-        raise InputError(
-            f"{names['calibration']}: a calibration for {cfg.value}, but {source} is {poseset['configuration']}"
-        )
-    x_key, y_key = UNKNOWNS[cfg]
-    missing = [k for k in (x_key, y_key) if k not in calibration]
-    if missing:
-        raise InputError(
-            f"{names['calibration']}: {cfg.value} needs {x_key} and {y_key}; missing {missing[0]}"
-        )
-    X = pose_from_dict(calibration[x_key], f"{names['calibration']}: {x_key}")
-    Y = pose_from_dict(calibration[y_key], f"{names['calibration']}: {y_key}")
+    X, Y = _unknowns(calibration, poseset, names)
     data = pose_data(poseset, calibration, ground_truth, source)
     resolve = solve_options(calibration)
     m = measure(X, Y, data)
     cv_scheme, _ = ev.parse_cv(options.cv)
-
-    metrics: dict = {
-        "configuration": cfg.value,
-        "dof": data.dof,
-        "solver": calibration["solver"],
-        "n_poses": len(data.arrays.indices),
-        "loop_rot_rms_deg": rms(m["loop_rot_deg"]),
-        "loop_rot_max_deg": float(m["loop_rot_deg"].max()),
-        "loop_trans_rms_mm": rms(m["loop_trans_mm"]),
-        "loop_trans_max_mm": float(m["loop_trans_mm"].max()),
-    }
-    for key in ("reproj_rms_px", "reproj_max_px", "reproj_rms_px_by_camera", "n_corners"):
-        if key in m:
-            metrics[key] = m[key]
-    rp = m["repeat"]
-    metrics["repeat_positioning"] = {
-        "point": data.board_point_name,
-        "point_in_target_m": [float(v) for v in data.board_point_m],
-        "frame": rp.frame,
-        "rms_mm": rp.rms_mm,
-        "max_mm": rp.max_mm,
-    }
-    ortho = (calibration.get("diagnostics") or {}).get("raw_orthogonality")
-    if ortho is not None:
-        metrics["raw_orthogonality"] = ortho
-    if "truth" in m:
-        metrics["error_vs_truth"] = {"source": data.truth["source"], **m["truth"]}
-
     if options.refit not in cvs.REFITS:
         raise InputError(f"--refit {options.refit!r}: expected one of {', '.join(cvs.REFITS)}")
     refit = None
@@ -265,18 +295,7 @@ def run(
     cv, held = ({}, {})
     if cv_scheme != "none":
         cv, held = cvs.cross_validation(data, X, refit, resolve, options.cv, options.seed)
-    per_pose = []
-    for i, index in enumerate(data.arrays.indices):
-        row = {
-            "index": index,
-            "rot_deg": float(m["loop_rot_deg"][i]),
-            "trans_mm": float(m["loop_trans_mm"][i]),
-        }
-        if m.get("reproj_px") and m["reproj_px"][i] is not None:
-            row["reproj_rms_px"] = m["reproj_px"][i]
-        row["repeat_mm"] = float(rp.deviation_mm[i])
-        row.update(held.get(index, {}))
-        per_pose.append(row)
+    per_pose = _per_pose(poseset, data, m, held)
     rows, timings = _comparison(poseset, data, resolve, options.solvers, source)
 
     report: dict = {
@@ -284,13 +303,15 @@ def run(
         "calibration": names["calibration"],
         "poses": source,
         **({"ground_truth": names["ground_truth"]} if "ground_truth" in names else {}),
-        "metrics": metrics,
+        "metrics": _metrics(calibration, data, m),
         "per_pose": per_pose,
     }
     if cv:
         report["cross_validation"] = cv
     if options.curve:
         report["convergence"] = cvs.convergence(data, refit, resolve, options.seed)
+    if options.crlb:
+        report["crlb"] = crlb_section(poseset, data, calibration, resolve, X, Y)
     if rows:
         report["comparison"] = rows
     if plots:

@@ -3,14 +3,20 @@
 Two ways to refit (``--refit``):
 
 * ``linearised`` (default): a refined calibration's folds are one Gauss-Newton
-  step from the full solution, each pose's robot correction eliminated
-  (:mod:`handeye_cli.core.influence`, docs/errors.md#linearised-refits): the normal equations are built once,
-  so every fold costs a 12x12 solve. A calibration of a closed-form solver
-  (no refinement) is re-solved on each subset, which costs little; so is one
-  whose refinement the linearisation does not model (a robust loss, a
+  step from the full solution (:mod:`handeye_cli.core.influence`, docs/evaluate.md):
+  on corners, the bundle with each pose's robot correction eliminated
+  (docs/errors.md#linearised-refits); on pose pairs, the errors-in-variables
+  refinement from its own analytic Jacobian, its robust weights and estimated
+  noise held at the full set's. The normal equations are built once, so every
+  fold costs a 12x12 solve. A calibration of a closed-form solver (no
+  refinement) is re-solved on each subset; so is one whose refinement the
+  linearisation does not model (a robust loss in the corner bundle, a
   systematic robot model).
 * ``exact``: every subset re-solved from scratch through
   :func:`handeye_cli.stages.solve.run` with the calibration's own options.
+
+``--cv auto`` (the default) is leave-one-out with linearised refits, at most
+:data:`AUTO_MAX_FOLDS` folds where each fold is a whole re-solve.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ import numpy as np
 
 from handeye_cli.convert import UNKNOWNS
 from handeye_cli.core import evaluate as ev
-from handeye_cli.core import influence
+from handeye_cli.core import influence, se3
 from handeye_cli.core.solve import VerticalConstraint, loop_residuals, solve
 from handeye_cli.errors import HandeyeError, UnsolvableError
 from handeye_cli.model import pose_from_dict
@@ -36,6 +42,10 @@ _HEIGHTS = ("target_height_m", "target_z_in_base_m", "camera_z_on_flange_m")
 RECENTRE_SIGMA = 0.01
 #: At most this many such moves (each relinearises).
 RECENTRE_ITERATIONS = 3
+#: ``--cv auto`` with refits that re-solve: at most this many folds (each a whole solve).
+AUTO_MAX_FOLDS = 10
+#: ... and this many subset sizes on the error-against-poses curve.
+AUTO_CURVE_SIZES = 6
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,9 +92,7 @@ def _exact(
 def _closed_form(doc: dict, data: PoseData, options: solve_stage.SolveOptions, source: str) -> Refitter:
     """Re-solve with the calibration's linear solver on the arrays (what `solve` runs, less its document)."""
     a = data.arrays
-    merged, _ = solve_stage.merged_constraints(doc, options.constraints)
-    fields = {k: merged[k] for k in solve_stage.CONSTRAINT_OPTIONS if k in merged}
-    constraint = VerticalConstraint(**fields) if fields else None
+    constraint = constraint_of(doc, options)
     dof = options.dof if options.dof is not None else doc.get("dof")
 
     def fit(positions):
@@ -107,56 +115,161 @@ def _closed_form(doc: dict, data: PoseData, options: solve_stage.SolveOptions, s
     return Refitter("exact", "closed-form solver without refinement: re-solved, cheaply", fit)
 
 
-def _linear_model(doc: dict, data: PoseData, calibration: dict, options, X, Y):
-    """The refinement's model linearised at (X, Y) (:class:`influence.PoseBlocks`), or why not (str)."""
-    summary = (calibration.get("diagnostics") or {}).get("refinement") or {}
-    if options.loss != "linear":
-        return f"the refinement has the robust loss {options.loss!r}, which the linearisation does not model"
-    if options.systematic != "none":
-        return f"the refinement has the systematic robot model {options.systematic!r}"
-    a = data.arrays
-    dof = data.dof
-    if solve_stage.has_corners(doc):
-        sigma = summary.get("corner_sigma_px")
-        if sigma is None or not all(data.views):
-            return "the calibration states no corner sigma, or a pose has no corners"
-        # each camera's own sigma when the refinement estimated them (variance components)
-        noise = (calibration.get("uncertainty") or {}).get("noise") or {}
-        ids = {c.camera.camera_id for c in data.corners}
-        per_camera = {i: (noise.get(f"corner_sigma_px.{i}") or {}).get("estimate", sigma) for i in ids}
-        fn, rows = influence.corner_residuals(data.views, a.configuration, per_camera)
-    else:
-        cam_deg = summary.get("cam_sigma_deg", options.cam_sigma_deg)
-        cam_mm = summary.get("cam_sigma_mm", options.cam_sigma_mm)
-        if cam_deg is None or cam_mm is None:
-            # as `solve` takes it: the loop scatter less the robot's share (here at the calibration)
-            rot, trans = loop_residuals(X, Y, a.base_T_flange, a.cam_T_target, a.configuration)
-            robot_deg = summary.get("robot_sigma_deg", options.robot_sigma_deg)
-            robot_mm = summary.get("robot_sigma_mm", options.robot_sigma_mm)
-            cam_deg = cam_deg or max(np.sqrt(max(np.mean(rot**2) / 3.0 - robot_deg**2, 0.0)), 1e-3)
-            cam_mm = cam_mm or max(np.sqrt(max(np.mean(trans**2) / 3.0 - robot_mm**2, 0.0)), 1e-3)
-        fn, rows = influence.pose_pair_residuals(a.cam_T_target, a.configuration, cam_deg, cam_mm)
-    robot_mm = summary.get("robot_sigma_mm", options.robot_sigma_mm)
-    robot_deg = summary.get("robot_sigma_deg", options.robot_sigma_deg)
-    prior = None
-    if dof == 4:
-        merged, _ = solve_stage.merged_constraints(doc, options.constraints)
-        given = [k for k in _HEIGHTS if merged.get(k) is not None]
-        if not given or not merged.get("sigma_m"):
-            return "a 4-DOF calibration without a height and its sigma"
-        prior = influence.height_prior(given[0], merged[given[0]], merged["sigma_m"], a.base_T_flange[0])
-    sigma_xi = influence.robot_sigma(robot_mm, robot_deg, dof)
-    everything = np.ones((1, len(a.indices)), dtype=bool)
+def constraint_of(doc: dict, options: solve_stage.SolveOptions) -> VerticalConstraint | None:
+    merged, _ = solve_stage.merged_constraints(doc, options.constraints)
+    fields = {k: merged[k] for k in solve_stage.CONSTRAINT_OPTIONS if k in merged}
+    return VerticalConstraint(**fields) if fields else None
+
+
+def _recentred(blocks_at, X, Y):
+    """Blocks at the model's optimum: (blocks, X, Y), or why not (str).
+
+    A calibration from elsewhere (or perturbed) is not this model's optimum: the
+    linearisation point is moved there first, at most :data:`RECENTRE_ITERATIONS` times.
+    """
+    everything = None
     for _ in range(RECENTRE_ITERATIONS):
-        blocks = influence.pose_blocks(fn, rows, X, Y, a.base_T_flange, sigma_xi, dof=dof, prior_fn=prior)
+        blocks = blocks_at(X, Y)
+        if everything is None:
+            everything = np.ones((1, len(blocks.information)), dtype=bool)
         step, ok = influence.subset_steps(blocks, everything)
         if not ok[0]:
             return "the linearised refinement is singular on all poses"
         if influence.step_size_sigma(blocks, step[0]) <= RECENTRE_SIGMA:
             break
-        # not this model's optimum (a calibration from elsewhere, or perturbed): linearise at the optimum
         X, Y = influence.apply_step(X, Y, step[0])
     return blocks, X, Y
+
+
+def _corner_model(doc: dict, data: PoseData, calibration: dict, options, X, Y):
+    """The corner bundle linearised at (X, Y), robot corrections eliminated, or why not (str)."""
+    summary = (calibration.get("diagnostics") or {}).get("refinement") or {}
+    loss = summary.get("loss") or options.loss or "linear"  # None (older calibrations): linear
+    if loss not in ("linear", "huber"):
+        return f"the corner bundle has the robust loss {loss!r}, which its linearisation does not model"
+    residual_loss = summary.get("residual_loss", "linear")
+    if residual_loss != "linear":
+        return f"the corner bundle has the per-corner loss {residual_loss!r}, which its linearisation does not model"
+    sigma = summary.get("corner_sigma_px")
+    if sigma is None or not all(data.views):
+        return "the calibration states no corner sigma, or a pose has no corners"
+    a = data.arrays
+    # each camera's own sigma when the refinement estimated them (variance components)
+    noise = (calibration.get("uncertainty") or {}).get("noise") or {}
+    ids = {c.camera.camera_id for c in data.corners}
+    per_camera = {i: (noise.get(f"corner_sigma_px.{i}") or {}).get("estimate", sigma) for i in ids}
+    fn, rows = influence.corner_residuals(data.views, a.configuration, per_camera)
+    prior = None
+    if data.dof == 4:
+        merged, _ = solve_stage.merged_constraints(doc, options.constraints)
+        given = [k for k in _HEIGHTS if merged.get(k) is not None]
+        if not given or not merged.get("sigma_m"):
+            return "a 4-DOF calibration without a height and its sigma"
+        prior = influence.height_prior(given[0], merged[given[0]], merged["sigma_m"], a.base_T_flange[0])
+    robot_mm = summary.get("robot_sigma_mm", options.robot_sigma_mm)
+    robot_deg = summary.get("robot_sigma_deg", options.robot_sigma_deg)
+    sigma_xi = influence.robot_sigma(robot_mm, robot_deg, data.dof)
+    # the per-frame robust weights of the bundle's robot priors, held at the full set's
+    by_index = {c["index"]: c.get("weight", 1.0) for c in calibration.get("robot_corrections") or []}
+    weights = np.array([by_index.get(i, 1.0) for i in a.indices])
+    return _recentred(
+        lambda X_, Y_: influence.pose_blocks(
+            fn, rows, X_, Y_, a.base_T_flange, sigma_xi, dof=data.dof, prior_fn=prior, weights=weights
+        ),
+        X,
+        Y,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class PairNoise:
+    """The noise of the pose-pair model a calibration ended with (what `solve` estimated, else its options)."""
+
+    cam_cov: np.ndarray  # (N, 6, 6) over the right perturbation [rotvec (rad), t (m)] of cam_T_target
+    robot_cov: np.ndarray  # (k, k) robot correction, layout of influence.robot_sigma
+    robot_sigma_deg: float
+    robot_sigma_mm: float
+    cam_sigma_deg: float | None  # None: per-pose covariances
+    cam_sigma_mm: float | None
+    camera_source: str  # in words
+
+
+def pair_noise(data: PoseData, calibration: dict, options, X, Y) -> PairNoise:
+    """The camera covariance per pose and the robot's, as the pose-pair refinement takes them.
+
+    The pose set's per-pose covariances (``cov_cam_T_target``, scaled by the
+    estimated factor) wherever every pose has one, unless the refinement says it
+    used per-axis sigmas; else the per-axis sigmas the refinement ended with;
+    else, as `solve` takes them, the loop scatter at (X, Y) less the robot's share.
+    """
+    summary = (calibration.get("diagnostics") or {}).get("refinement") or {}
+    noise = (calibration.get("uncertainty") or {}).get("noise") or {}
+    a = data.arrays
+    robot_mm = float(summary.get("robot_sigma_mm", options.robot_sigma_mm))
+    robot_deg = float(summary.get("robot_sigma_deg", options.robot_sigma_deg))
+    robot_cov = np.diag(influence.robot_sigma(robot_mm, robot_deg, data.dof) ** 2)
+    per_pose = str(summary.get("cam_covariances", "per pose")).startswith("per pose")
+    if per_pose and a.cov_cam_T_target is not None:
+        scale = (noise.get("cam_covariance_scale") or {}).get("estimate", 1.0)
+        cov = scale**2 * np.asarray(a.cov_cam_T_target, dtype=float)
+        where = "the pose set's per-pose covariances" + (
+            f" x {scale:.3g}^2 (estimated)" if scale != 1.0 else ""
+        )
+        return PairNoise(cov, robot_cov, robot_deg, robot_mm, None, None, where)
+    cam_deg, cam_mm, where = _cam_sigmas(data, summary, options, robot_deg, robot_mm, X, Y)
+    cam = np.repeat([np.radians(cam_deg), cam_mm / 1e3], 3) ** 2
+    cov = np.broadcast_to(np.diag(cam), (len(a.indices), 6, 6))
+    return PairNoise(cov, robot_cov, robot_deg, robot_mm, float(cam_deg), float(cam_mm), where)
+
+
+def _cam_sigmas(data: PoseData, summary: dict, options, robot_deg, robot_mm, X, Y):
+    a = data.arrays
+    cam_deg = summary.get("cam_sigma_deg", options.cam_sigma_deg)
+    cam_mm = summary.get("cam_sigma_mm", options.cam_sigma_mm)
+    if cam_deg is not None and cam_mm is not None:
+        return cam_deg, cam_mm, "the refinement's camera sigmas" if summary else "the camera sigmas given"
+    # as `solve` takes it: the loop scatter less the robot's share (here at the calibration)
+    rot, trans = loop_residuals(X, Y, a.base_T_flange, a.cam_T_target, a.configuration)
+    cam_deg = cam_deg or max(np.sqrt(max(np.mean(rot**2) / 3.0 - robot_deg**2, 0.0)), 1e-3)
+    cam_mm = cam_mm or max(np.sqrt(max(np.mean(trans**2) / 3.0 - robot_mm**2, 0.0)), 1e-3)
+    return cam_deg, cam_mm, "the loop scatter at the calibration, less the robot's share"
+
+
+def _pair_model(doc: dict, data: PoseData, calibration: dict, options, X, Y):
+    """The pose-pair refinement (robot corrections eliminated in its covariance) at (X, Y), or why not."""
+    from handeye_cli.core.solve.refine import F_SCALE, linearise, robust_weights
+    from handeye_cli.stages.solve_refine import POSE_PAIR_LOSS
+
+    a = data.arrays
+    constraint = constraint_of(doc, options)
+    source = None
+    if data.dof == 4:
+        if constraint is None or not constraint.given() or not constraint.sigma_m:
+            return "a 4-DOF calibration without a height and its sigma"
+        source = constraint.given()[0]
+    summary = (calibration.get("diagnostics") or {}).get("refinement") or {}
+    # the loss the refinement ran with (None: `solve`'s pose-pair default), its weights held at the full set's
+    loss = summary.get("loss") or options.loss or POSE_PAIR_LOSS
+    f_scale = summary.get("f_scale", F_SCALE)
+    noise = pair_noise(data, calibration, options, X, Y)
+    C_inv = se3.invert_T(a.cam_T_target)
+
+    def blocks_at(X_, Y_):
+        lin = linearise(a.base_T_flange, C_inv, a.configuration, X_, Y_, data.dof, constraint, source)
+        S = influence.pair_covariance(lin.J_P, noise.cam_cov, noise.robot_cov)
+        w, _ = robust_weights(influence.whitened(lin.e, S), loss, f_scale)
+        return influence.pair_blocks(lin.e, lin.J, S, w, lin.height, lin.height_grad)
+
+    return _recentred(blocks_at, X, Y)
+
+
+def _linear_model(doc: dict, data: PoseData, calibration: dict, options, X, Y):
+    """The refinement's model linearised at (X, Y) (:class:`influence.PoseBlocks`), or why not (str)."""
+    if options.systematic != "none":
+        return f"the refinement has the systematic robot model {options.systematic!r}"
+    if solve_stage.has_corners(doc):
+        return _corner_model(doc, data, calibration, options, X, Y)
+    return _pair_model(doc, data, calibration, options, X, Y)
 
 
 def refitter(
@@ -202,10 +315,27 @@ def refitter(
     return Refitter("linearised", reason, fit)
 
 
+def resolve_cv(cv: str, refit: Refitter, n_poses: int) -> str:
+    """``--cv auto``: leave-one-out when the refits are linearised (a 12x12 solve each), else at most
+    :data:`AUTO_MAX_FOLDS` folds, each re-solved; any other value as given."""
+    if ev.parse_cv(cv)[0] != "auto":
+        return cv
+    if refit.method == "linearised" or n_poses <= AUTO_MAX_FOLDS:
+        return "loo"
+    return f"kfold:{AUTO_MAX_FOLDS}"
+
+
+def curve_sizes(refit: Refitter, n_poses: int) -> list[int]:
+    """Subset sizes of the error-against-poses curve: fewer when each is re-solved."""
+    return ev.subset_sizes(n_poses, 12 if refit.method == "linearised" else AUTO_CURVE_SIZES)
+
+
 def cross_validation(
     data: PoseData, X: np.ndarray, refit: Refitter, options: solve_stage.SolveOptions, cv: str, seed: int
 ) -> tuple[dict, dict[int, dict]]:
     """Held-out loop residuals per pose, the poses that stand out, and the folds' spread of X."""
+    requested = cv
+    cv = resolve_cv(cv, refit, len(data.arrays.indices))
     scheme, k = ev.parse_cv(cv)
     a = data.arrays
     n = len(a.indices)
@@ -232,6 +362,7 @@ def cross_validation(
         fold_rows.append(row)
     out: dict = {
         "method": "leave-one-out" if scheme == "loo" else f"{k}-fold",
+        **({"requested": "auto"} if requested.strip().lower() == "auto" else {}),
         **({"seed": seed} if scheme == "kfold" else {}),
         "resolved_with": resolved_with(options),
         "refit": refit.describe(),
@@ -270,7 +401,7 @@ def convergence(data: PoseData, refit: Refitter, options: solve_stage.SolveOptio
     n = len(data.arrays.indices)
     order = np.random.default_rng(seed).permutation(n)
     rows = []
-    for size in ev.subset_sizes(n):
+    for size in curve_sizes(refit, n):
         try:
             X, Y, _, _ = refit.fit(order[:size])
         except HandeyeError as err:

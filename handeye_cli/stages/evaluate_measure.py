@@ -13,11 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handeye_cli.convert import UNKNOWNS, board_from_dict, camera_from_dict
+from handeye_cli.convert import UNKNOWNS, board_from_dict
 from handeye_cli.core import evaluate as ev
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.solve import loop_residuals
 from handeye_cli.errors import HandeyeError, InputError
+from handeye_cli.io.views import PoseSet, Rig
 from handeye_cli.model import Configuration, pose_from_dict
 from handeye_cli.stages import solve as solve_stage
 
@@ -38,32 +39,18 @@ class PoseData:
 
 def _observation_views(doc: dict, calibration: dict, arrays: solve_stage.PoseArrays, source: str) -> list:
     """Per pose: (camera, cam0_T_cam, board points, corners) of every observation with corners."""
-    points = doc.get("object_points_m")
     cams = calibration.get("cameras") or doc.get("cameras") or []
-    if not points or not cams:
+    corners = (arrays if arrays.raw is doc else PoseSet.from_doc(doc, source)).corners
+    if not len(corners.object_points_m) or not cams:
         return [[] for _ in arrays.indices]
-    points = np.asarray(points, dtype=float)
-    rig: dict = {}
-    for k, c in enumerate(cams):
-        if c["camera_id"] == "cam0":
-            rig["cam0"] = (camera_from_dict(c), np.eye(4))
-        elif "cam0_T_cam" in c:
-            T = pose_from_dict(c["cam0_T_cam"], f"{source}: cameras[{k}].cam0_T_cam")
-            rig[c["camera_id"]] = (camera_from_dict(c), T)
-    frames = {f["index"]: f for f in doc["frames"]}
+    rig = Rig.from_cameras(cams, source)
+    points = corners.object_points_m
     views = []
     for index in arrays.indices:
         row = []
-        for o in frames[index]["observations"]:
-            if o["camera_id"] in rig and "corners_px" in o and "point_ids" in o:
-                ids = np.asarray(o["point_ids"], dtype=int)
-                if ids.size and (ids.min() < 0 or ids.max() >= len(points)):
-                    raise InputError(
-                        f"{source}: frames[{index}]: point id out of range of object_points_m "
-                        f"({len(points)} points)"
-                    )
-                camera, cam0_T_cam = rig[o["camera_id"]]
-                row.append((camera, cam0_T_cam, points[ids], np.asarray(o["corners_px"], dtype=float)))
+        for v in corners.of(index):
+            if rig.entry(v.camera_id) is not None and (T := rig.pose(v.camera_id)) is not None:
+                row.append((rig.model(v.camera_id), T, points[v.point_ids], v.corners_px))
         views.append(row)
     return views
 

@@ -108,6 +108,10 @@ def summary(report: dict) -> str:
     for key, e in (truth or {}).items():
         if key != "source":
             lines.append(f"error vs {truth['source']}: {key} {e['rot_deg']:.3f} deg, {e['trans_mm']:.2f} mm")
+    if report.get("crlb"):
+        from handeye_cli.stages.evaluate_crlb import crlb_lines
+
+        lines += crlb_lines(report["crlb"])
     cv = report.get("cross_validation")
     unsolved = [("cross-validation", "fold", cv.get("folds", []) if cv else [])]
     unsolved.append(("poses curve", "subset", (report.get("convergence") or {}).get("rows", [])))

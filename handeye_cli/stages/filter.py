@@ -104,6 +104,7 @@ def frames_from_detections(
                 "index": index,
                 "stamp_ns": ref["stamp_ns"],
                 "base_T_flange": ref["base_T_flange"],
+                **({"source": ref["source"]} if "source" in ref else {}),  # image file, or topic and stamp
                 "observations": [obs for _, obs in observations],
             }
         )
@@ -177,53 +178,16 @@ def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> 
             if not diag.ok:
                 raise InputError(f"{source}: {diag.verdict}")
         if options.ransac and len(kept) >= options.min_inliers:
-            angle_t, pitch_t = _invariant_tolerances(P, C, cfg, options)
-            checks.setdefault("tolerances", {}).update(
-                angle_tol_deg=angle_t.to_dict(), pitch_tol_mm=pitch_t.to_dict()
-            )
-            rng = np.random.default_rng(options.seed)
-            ff = core.ransac_frames(
-                P, C, cfg, rng=rng, angle_tol_deg=angle_t.value, pitch_tol_mm=pitch_t.value,
-                min_inliers=options.min_inliers, dof=dof,
-            )  # fmt: skip
-            checks["ransac"] = {"iterations": int(ff.iterations), "outliers": int((~ff.inliers).sum())}
-            for f, inlier, reason in zip(kept, ff.inliers, ff.reasons, strict=True):
-                if not inlier:
-                    dropped.append(
-                        {"index": f["index"], "camera_id": "cam0", "reason": "outlier", "detail": reason}
-                    )
-            kept = [f for f, inlier in zip(kept, ff.inliers, strict=True) if inlier]
+            kept = _drop_outliers(kept, dropped, P, C, cfg, dof, options, checks)
             _need(kept, dropped, 3, source)
             P, C = _arrays(kept, source)
         if options.max_poses is not None and len(kept) > options.max_poses:
-            best = core.best_subset(P, C, cfg, options.max_poses, dof=dof)
-            checks["max_poses"] = {
-                "n": options.max_poses,
-                "smallest_relative_sv": float(best.smallest_relative_sv),
-                "first_n_smallest_relative_sv": float(best.first_n_smallest_relative_sv),
-            }
-            for f, chosen in zip(kept, best.mask, strict=True):
-                if not chosen:
-                    dropped.append({"index": f["index"], "camera_id": "cam0", "reason": "not_selected",
-                                    "detail": f"outside the best {options.max_poses} (--max-poses)"})  # fmt: skip
-            kept = [f for f, chosen in zip(kept, best.mask, strict=True) if chosen]
+            kept = _select_best(kept, dropped, P, C, cfg, dof, options, checks)
             P, C = _arrays(kept, source)
         nt = core.nontrivial_check(P, C, cfg, dof=dof)
     except UnsolvableError as err:
         raise UnsolvableError(f"{source}: {err}") from err
-    checks["solvability"] = {
-        "ok": bool(nt.ok),
-        "robot_type": nt.robot_type,
-        "dof": int(nt.dof),
-        "axis_spread_deg": _finite(nt.axis_spread_deg),
-        "clear_motions": int(nt.n_clear_motions),
-        "height_change_rms_mm": _finite(nt.height_change_rms_mm),
-        "singular_values": [float(v) for v in nt.singular_values],
-        "condition_number": _finite(nt.condition_number),
-        "smallest_relative_sv": float(nt.smallest_relative),
-        "weakest_direction": nt.weakest_direction,
-        "failures": list(nt.failures),
-    }
+    checks["solvability"] = _solvability(nt)
     if not nt.ok:
         raise UnsolvableError(
             f"{source}: the kept poses cannot determine the answer: {'; '.join(nt.failures)}"
@@ -241,6 +205,60 @@ def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> 
     out["checks"] = checks
     out["provenance"] = provenance
     return out
+
+
+def _drop_outliers(kept, dropped, P, C, cfg, dof, options: FilterOptions, checks: dict) -> list:
+    """The frames RANSAC keeps; each outlier goes to ``dropped`` with its reason, ``checks`` records it."""
+    from handeye_cli.core import filter as core
+
+    angle_t, pitch_t = _invariant_tolerances(P, C, cfg, options)
+    checks.setdefault("tolerances", {}).update(
+        angle_tol_deg=angle_t.to_dict(), pitch_tol_mm=pitch_t.to_dict()
+    )
+    rng = np.random.default_rng(options.seed)
+    ff = core.ransac_frames(
+        P, C, cfg, rng=rng, angle_tol_deg=angle_t.value, pitch_tol_mm=pitch_t.value,
+        min_inliers=options.min_inliers, dof=dof,
+    )  # fmt: skip
+    checks["ransac"] = {"iterations": int(ff.iterations), "outliers": int((~ff.inliers).sum())}
+    for f, inlier, reason in zip(kept, ff.inliers, ff.reasons, strict=True):
+        if not inlier:
+            dropped.append({"index": f["index"], "camera_id": "cam0", "reason": "outlier", "detail": reason})
+    return [f for f, inlier in zip(kept, ff.inliers, strict=True) if inlier]
+
+
+def _select_best(kept, dropped, P, C, cfg, dof, options: FilterOptions, checks: dict) -> list:
+    """The best ``--max-poses`` frames; the others go to ``dropped`` as not selected."""
+    from handeye_cli.core import filter as core
+
+    best = core.best_subset(P, C, cfg, options.max_poses, dof=dof)
+    checks["max_poses"] = {
+        "n": options.max_poses,
+        "smallest_relative_sv": float(best.smallest_relative_sv),
+        "first_n_smallest_relative_sv": float(best.first_n_smallest_relative_sv),
+    }
+    for f, chosen in zip(kept, best.mask, strict=True):
+        if not chosen:
+            dropped.append({"index": f["index"], "camera_id": "cam0", "reason": "not_selected",
+                            "detail": f"outside the best {options.max_poses} (--max-poses)"})  # fmt: skip
+    return [f for f, chosen in zip(kept, best.mask, strict=True) if chosen]
+
+
+def _solvability(nt) -> dict:
+    """The nontrivial-solution check as the artefact records it."""
+    return {
+        "ok": bool(nt.ok),
+        "robot_type": nt.robot_type,
+        "dof": int(nt.dof),
+        "axis_spread_deg": _finite(nt.axis_spread_deg),
+        "clear_motions": int(nt.n_clear_motions),
+        "height_change_rms_mm": _finite(nt.height_change_rms_mm),
+        "singular_values": [float(v) for v in nt.singular_values],
+        "condition_number": _finite(nt.condition_number),
+        "smallest_relative_sv": float(nt.smallest_relative),
+        "weakest_direction": nt.weakest_direction,
+        "failures": list(nt.failures),
+    }
 
 
 def _finite(value: float) -> float | None:

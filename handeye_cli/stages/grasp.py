@@ -9,51 +9,26 @@ every target the robot cannot reach (never clipped).
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from handeye_cli.convert import UNKNOWNS, camera_from_dict
 from handeye_cli.core import grasp as core
 from handeye_cli.core import se3
 from handeye_cli.errors import InputError
+from handeye_cli.io.views import Calibration, camera_from_dict
 from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict, schema_id
-
-#: Keys of a workspace mapping (a workspace YAML, or ``robot.workspace`` of a pose set).
-WORKSPACE_KEYS = (
-    "cylinder_center_m",
-    "cylinder_radius_m",
-    "cylinder_height_m",
-    "box_min_m",
-    "box_max_m",
-    "yaw_range_deg",
+from handeye_cli.stages.grasp_workspace import (  # noqa: F401 (WORKSPACE_KEYS re-exported)
+    WORKSPACE_KEYS,
+    Workspace,
+    violations,
+    workspace_dict,
+    workspace_from_doc,
+    workspace_from_options,
 )
-_WORKSPACE_GROUPS = {
-    "cylinder": ("cylinder_center_m", "cylinder_radius_m", "cylinder_height_m"),
-    "box": ("box_min_m", "box_max_m"),
-}
+
 #: Straight down in the base frame: the approach of a 4-DOF robot and of a top grasp.
 DOWN = np.array([0.0, 0.0, -1.0])
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class Workspace:
-    """Where the robot can go, with who said so (an option or a file), for the artefact."""
-
-    cylinder: core.Cylinder | None = None
-    box: core.Box | None = None
-    yaw_range_deg: tuple[float, float] | None = None  # flange yaw [lo, hi], deg (4-DOF)
-    given_by: dict[str, str] = field(default_factory=dict)  # "cylinder" | "box" | "yaw_range_deg" -> source
-
-    def merged(self, other: Workspace) -> Workspace:
-        """This workspace with ``other``'s entries on top of it."""
-        return Workspace(
-            cylinder=other.cylinder or self.cylinder,
-            box=other.box or self.box,
-            yaw_range_deg=other.yaw_range_deg or self.yaw_range_deg,
-            given_by={**self.given_by, **other.given_by},
-        )
 
 
 #: No robot reaches a target farther than this from its base origin, m (the largest industrial arms
@@ -74,174 +49,6 @@ class GraspOptions:
     max_distance_m: float | None = MAX_DISTANCE_M  # sanity limit from the base origin; None: none
 
 
-def _numbers(text: str, count: int, option: str, names: str) -> list[float]:
-    """Parse ``"a,b,c"`` into ``count`` finite floats.
-
-    Raises
-    ------
-    InputError
-        Naming ``option`` and the expected ``names`` when the text does not hold them.
-    """
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) != count or not all(np.isfinite(values)):
-        raise InputError(f"{option}: expected {count} comma-separated numbers {names}, got {text!r}")
-    return values
-
-
-def _cylinder_from_mm(values: list[float]) -> core.Cylinder:
-    """``X,Y,Z_MIN,Z_MAX,R`` in mm (``--workspace-cylinder-mm``) as a cylinder in metres.
-
-    Raises
-    ------
-    InputError
-        If ``Z_MIN > Z_MAX`` or ``R <= 0``.
-    """
-    x, y, z_min, z_max, r = (v / 1e3 for v in values)
-    if z_min > z_max or r <= 0:
-        raise InputError(f"--workspace-cylinder-mm: need Z_MIN <= Z_MAX and R > 0, got {values}")
-    return core.Cylinder(centre_xy_m=np.array([x, y]), z_min_m=z_min, z_max_m=z_max, radius_m=r)
-
-
-def _box_from_mm(values: list[float]) -> core.Box:
-    """``X_MIN,X_MAX,Y_MIN,Y_MAX,Z_MIN,Z_MAX`` in mm (``--workspace-box-mm``) as a box in metres.
-
-    Raises
-    ------
-    InputError
-        If a minimum exceeds its maximum.
-    """
-    lo, hi = np.array(values[0::2]) / 1e3, np.array(values[1::2]) / 1e3
-    if np.any(lo > hi):
-        raise InputError(f"--workspace-box-mm: need each minimum <= its maximum, got {values}")
-    return core.Box(min_m=lo, max_m=hi)
-
-
-def _yaw_range(values: list[float], option: str) -> tuple[float, float]:
-    """``[lo, hi]`` in degrees, checked.
-
-    Raises
-    ------
-    InputError
-        If ``lo > hi``.
-    """
-    lo, hi = values
-    if lo > hi:
-        raise InputError(f"{option}: need LO <= HI, got [{lo:g}, {hi:g}]")
-    return (float(lo), float(hi))
-
-
-def workspace_from_options(
-    base: Workspace,
-    *,
-    cylinder_mm: str | None = None,
-    box_mm: str | None = None,
-    yaw_range_deg: str | None = None,
-) -> Workspace:
-    """``base`` (from a file, or empty) with the command line's workspace options on top.
-
-    Parameters
-    ----------
-    base : Workspace
-        From :func:`workspace_from_doc`, or ``Workspace()``.
-    cylinder_mm : str, optional
-        ``--workspace-cylinder-mm X,Y,Z_MIN,Z_MAX,R``: vertical cylinder in base, mm.
-    box_mm : str, optional
-        ``--workspace-box-mm X_MIN,X_MAX,Y_MIN,Y_MAX,Z_MIN,Z_MAX``: box in base, mm.
-    yaw_range_deg : str, optional
-        ``--yaw-range-deg LO,HI``: flange yaw range, degrees.
-
-    Raises
-    ------
-    InputError
-        Naming the option whose value is malformed.
-    """
-    ws = base
-    if cylinder_mm is not None:
-        values = _numbers(cylinder_mm, 5, "--workspace-cylinder-mm", "X,Y,Z_MIN,Z_MAX,R")
-        ws = ws.merged(
-            Workspace(cylinder=_cylinder_from_mm(values), given_by={"cylinder": "--workspace-cylinder-mm"})
-        )
-    if box_mm is not None:
-        values = _numbers(box_mm, 6, "--workspace-box-mm", "X_MIN,X_MAX,Y_MIN,Y_MAX,Z_MIN,Z_MAX")
-        ws = ws.merged(Workspace(box=_box_from_mm(values), given_by={"box": "--workspace-box-mm"}))
-    if yaw_range_deg is not None:
-        yr = _yaw_range(_numbers(yaw_range_deg, 2, "--yaw-range-deg", "LO,HI"), "--yaw-range-deg")
-        ws = ws.merged(Workspace(yaw_range_deg=yr, given_by={"yaw_range_deg": "--yaw-range-deg"}))
-    return ws
-
-
-def workspace_from_doc(doc: dict, source: str) -> Workspace:
-    """The workspace of a YAML mapping (``WORKSPACE_KEYS``) or of an artefact's ``robot.workspace``.
-
-    Parameters
-    ----------
-    doc : dict
-        A workspace mapping, or a validated artefact (pose set, detections,
-        recording) whose ``robot.workspace`` holds one.
-    source : str
-        File name for the messages.
-
-    Raises
-    ------
-    InputError
-        On an artefact without ``robot.workspace``, an unknown key, a missing
-        partner key, or a value of the wrong shape.
-    """
-    where, name = source, os.path.basename(source)  # artefacts name files, never machine paths
-    if "schema" in doc:
-        ws = (doc.get("robot") or {}).get("workspace")
-        if not ws:
-            raise InputError(
-                f"{source}: no robot.workspace in this {doc['schema']}; "
-                "give --workspace-cylinder-mm or --workspace-box-mm"
-            )
-        doc, where, name = ws, f"{source}: robot.workspace", f"{name}: robot.workspace"
-    unknown = sorted(set(doc) - set(WORKSPACE_KEYS))
-    if unknown:
-        raise InputError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(WORKSPACE_KEYS)})")
-
-    for group, keys in _WORKSPACE_GROUPS.items():
-        missing = [k for k in keys if k not in doc]
-        if len(missing) < len(keys) and missing:
-            raise InputError(f"{where}: missing {missing[0]} (a {group} needs {', '.join(keys)})")
-
-    def vector(key: str, n: int) -> np.ndarray:
-        try:
-            v = np.asarray(doc[key], dtype=float)
-        except (TypeError, ValueError) as err:
-            raise InputError(f"{where}: {key}: expected {n} numbers, got {doc[key]!r}") from err
-        if v.shape != (n,) or not np.all(np.isfinite(v)):
-            raise InputError(f"{where}: {key}: expected {n} numbers, got {doc[key]!r}")
-        return v
-
-    def positive(key: str) -> float:
-        value = doc.get(key)
-        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-            raise InputError(f"{where}: {key}: expected a positive number, got {value!r}")
-        return float(value)
-
-    ws = Workspace()
-    if "cylinder_center_m" in doc:
-        c = vector("cylinder_center_m", 3)
-        r, h = positive("cylinder_radius_m"), positive("cylinder_height_m")
-        cylinder = core.Cylinder(centre_xy_m=c[:2], z_min_m=c[2] - h / 2, z_max_m=c[2] + h / 2, radius_m=r)
-        ws = ws.merged(Workspace(cylinder=cylinder, given_by={"cylinder": name}))
-    if "box_min_m" in doc:
-        lo, hi = vector("box_min_m", 3), vector("box_max_m", 3)
-        if np.any(lo > hi):
-            raise InputError(
-                f"{where}: box_min_m must not exceed box_max_m, got {lo.tolist()} > {hi.tolist()}"
-            )
-        ws = ws.merged(Workspace(box=core.Box(min_m=lo, max_m=hi), given_by={"box": name}))
-    if "yaw_range_deg" in doc:
-        yr = _yaw_range(list(vector("yaw_range_deg", 2)), f"{where}: yaw_range_deg")
-        ws = ws.merged(Workspace(yaw_range_deg=yr, given_by={"yaw_range_deg": name}))
-    return ws
-
-
 def current_pose_from_doc(doc: dict, source: str) -> np.ndarray:
     """The current flange pose of a pose YAML: ``{translation_m, quat_xyzw}`` or ``base_T_flange: ...``.
 
@@ -253,65 +60,6 @@ def current_pose_from_doc(doc: dict, source: str) -> np.ndarray:
     if "base_T_flange" in doc:
         return pose_from_dict(doc["base_T_flange"], f"{source}: base_T_flange")
     return pose_from_dict(doc, f"{source} (expected base_T_flange or translation_m + quat_xyzw)")
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class _Calibration:
-    """What grasping needs of a calibration artefact."""
-
-    configuration: Configuration
-    dof: int
-    x_key: str  # "base_T_cam" (eye-to-hand) or "flange_T_cam" (eye-in-hand)
-    X: np.ndarray  # (4, 4) base_T_cam0 or flange_T_cam0, m
-    cam0_T_cam: dict[str, np.ndarray]  # camera_id -> (4, 4) camera in cam0, m; cam0 -> identity
-    cameras: dict[str, dict]  # camera_id -> camera entry (intrinsics)
-    covariance_X: np.ndarray | None  # (6, 6) of X's left perturbation [dr (rad), dt (m)]
-    sigma_from: str | None  # "covariance" (full) or "sigmas" (per axis, a diagonal)
-    flange_z: str | None  # "up" | "down" as the calibration motion showed, if it did
-
-
-def _matrix(value: object, shape: tuple[int, ...], name: str) -> np.ndarray:
-    try:
-        m = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"{name}: expected numbers of shape {shape}") from err
-    if m.shape != shape or not np.all(np.isfinite(m)):
-        raise InputError(f"{name}: expected finite numbers of shape {shape}, got shape {m.shape}")
-    return m
-
-
-def _calibration(doc: dict, source: str, dof: int | None) -> _Calibration:
-    cfg = Configuration(doc["configuration"])
-    x_key = UNKNOWNS[cfg][0]
-    if x_key not in doc:
-        raise InputError(f"{source}: no {x_key}, the camera pose of an {cfg.value} calibration")
-    cam0_T_cam = {"cam0": np.eye(4)}
-    for k, c in enumerate(doc.get("cameras") or []):
-        if c["camera_id"] != "cam0" and "cam0_T_cam" in c:
-            cam0_T_cam[c["camera_id"]] = pose_from_dict(c["cam0_T_cam"], f"{source}: cameras[{k}].cam0_T_cam")
-    covariance, sigma_from = None, None
-    for k, t in enumerate((doc.get("uncertainty") or {}).get("transforms") or []):
-        if t.get("name") != x_key:
-            continue
-        where = f"{source}: uncertainty.transforms[{k}]"
-        if "covariance" in t:
-            covariance, sigma_from = _matrix(t["covariance"], (6, 6), f"{where}.covariance"), "covariance"
-        elif "rot_sigma_deg" in t and "trans_sigma_mm" in t:
-            rot = np.deg2rad(_matrix(t["rot_sigma_deg"], (3,), f"{where}.rot_sigma_deg"))
-            trans = _matrix(t["trans_sigma_mm"], (3,), f"{where}.trans_sigma_mm") / 1e3
-            covariance, sigma_from = np.diag(np.square(np.concatenate([rot, trans]))), "sigmas"
-    flange_z = (doc.get("observability") or {}).get("flange_z")
-    return _Calibration(
-        configuration=cfg,
-        dof=int(dof if dof is not None else doc["dof"]),
-        x_key=x_key,
-        X=pose_from_dict(doc[x_key], f"{source}: {x_key}"),
-        cam0_T_cam=cam0_T_cam,
-        cameras={c["camera_id"]: c for c in doc.get("cameras") or []},
-        covariance_X=covariance,
-        sigma_from=sigma_from,
-        flange_z=flange_z if flange_z in ("up", "down") else None,
-    )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -328,10 +76,11 @@ class _Seen:
     base_T_flange: np.ndarray | None  # (4, 4) robot pose at the observation, m
 
 
-def _seen(o: dict, where: str, objects_doc: dict, cal: _Calibration, calib_source: str) -> _Seen:
+def _seen(o: dict, where: str, objects_doc: dict, cal: Calibration, calib_source: str) -> _Seen:
     cid = o["camera_id"]
-    if cid not in cal.cam0_T_cam:
-        known = ", ".join(sorted(cal.cam0_T_cam))
+    cam0_T_cam = cal.rig.pose(cid)
+    if cam0_T_cam is None:
+        known = ", ".join(sorted(cal.rig.cam0_T_cam))
         raise InputError(
             f"{where}: camera {cid} is not among {calib_source}'s cameras with a cam0_T_cam ({known}); "
             "add it to the calibration or observe with one of those"
@@ -373,12 +122,12 @@ def _seen(o: dict, where: str, objects_doc: dict, cal: _Calibration, calib_sourc
     )
     if cal.configuration is Configuration.eye_in_hand and base_T_flange is None:
         raise InputError(f"{where}: eye-in-hand needs base_T_flange, the robot pose when the object was seen")
-    R = cal.cam0_T_cam[cid][:3, :3]
+    R = cam0_T_cam[:3, :3]
     return _Seen(
         object_id=o["object_id"],
         camera_id=cid,
         stamp_ns=o.get("stamp_ns"),
-        point_in_cam0=se3.apply_T(cal.cam0_T_cam[cid], point[None])[0],
+        point_in_cam0=se3.apply_T(cam0_T_cam, point[None])[0],
         axis_in_cam0=None if axis is None else R @ axis,
         approach_in_cam0=None if approach is None else R @ approach,
         orientation_from=orientation_from,
@@ -386,10 +135,10 @@ def _seen(o: dict, where: str, objects_doc: dict, cal: _Calibration, calib_sourc
     )
 
 
-def _pixel_point(o: dict, where: str, objects_doc: dict, cal: _Calibration, calib_source: str) -> np.ndarray:
+def _pixel_point(o: dict, where: str, objects_doc: dict, cal: Calibration, calib_source: str) -> np.ndarray:
     """Back-project pixel + depth (``depth_m`` along the optical axis, as a depth image holds it)."""
     cid = o["camera_id"]
-    entry = {c["camera_id"]: c for c in objects_doc.get("cameras") or []}.get(cid) or cal.cameras.get(cid)
+    entry = {c["camera_id"]: c for c in objects_doc.get("cameras") or []}.get(cid) or cal.rig.entry(cid)
     if entry is None:
         raise InputError(
             f"{where}: pixel + depth_m needs the intrinsics of {cid}, in the objects file's or {calib_source}'s cameras"
@@ -400,7 +149,7 @@ def _pixel_point(o: dict, where: str, objects_doc: dict, cal: _Calibration, cali
     return ray * float(o["depth_m"])
 
 
-def _flange_z(options: GraspOptions, cal: _Calibration) -> str:
+def _flange_z(options: GraspOptions, cal: Calibration) -> str:
     if options.flange_z is not None:
         return options.flange_z
     if cal.flange_z is not None:
@@ -457,35 +206,36 @@ def run(
             f"--approach-mm and --object-sigma-mm must not be negative, got {1e3 * options.approach_m:g} "
             f"and {1e3 * options.object_sigma_m:g}"
         )
-    cal = _calibration(calibration, calib_source, options.dof)
+    cal = Calibration.from_doc(calibration, calib_source)
+    if cal.X is None:
+        raise InputError(
+            f"{calib_source}: no {cal.x_key}, the camera pose of an {cal.configuration.value} calibration"
+        )
+    dof = int(options.dof if options.dof is not None else cal.dof)
     cfg_objects = objects.get("configuration")
     if cfg_objects is not None and cfg_objects != cal.configuration.value:
         raise InputError(
             f"{objects_source}: configuration {cfg_objects} does not match {calib_source} ({cal.configuration.value})"
         )
     ws = options.workspace
-    if (
-        cal.dof == 6
-        and ws.yaw_range_deg is not None
-        and ws.given_by.get("yaw_range_deg") == "--yaw-range-deg"
-    ):
+    if dof == 6 and ws.yaw_range_deg is not None and ws.given_by.get("yaw_range_deg") == "--yaw-range-deg":
         raise InputError("--yaw-range-deg: a yaw range is for 4-DOF robots; this calibration is 6-DOF")
-    flange_z = _flange_z(options, cal) if cal.dof == 4 else None
+    flange_z = _flange_z(options, cal) if dof == 4 else None
     seen = [
         _seen(o, f"{objects_source}: objects[{i}] ({o['object_id']})", objects, cal, calib_source)
         for i, o in enumerate(objects["objects"])
     ]
     has_sigma = cal.covariance_X is not None or options.object_sigma_m > 0
-    targets = [_target(s, cal, options, flange_z, has_sigma) for s in seen]
+    targets = [_target(s, cal, dof, options, flange_z, has_sigma) for s in seen]
     out: dict = {
         "schema": schema_id("grasp_targets"),
         "configuration": cal.configuration.value,
-        "dof": cal.dof,
+        "dof": dof,
     }
     if flange_z is not None:
         out["flange_z"] = flange_z
     out["approach_mm"] = 1e3 * options.approach_m
-    workspace = _workspace_dict(ws, cal.dof)
+    workspace = workspace_dict(ws, dof)
     if workspace:
         out["workspace"] = workspace
     out["uncertainty"] = _uncertainty_dict(cal, options)
@@ -495,7 +245,7 @@ def run(
 
 
 def _target(
-    s: _Seen, cal: _Calibration, options: GraspOptions, flange_z: str | None, has_sigma: bool
+    s: _Seen, cal: Calibration, dof: int, options: GraspOptions, flange_z: str | None, has_sigma: bool
 ) -> dict:
     """One grasp target (the maths is in ``handeye_cli.core.grasp``)."""
     eye_in_hand = cal.configuration is Configuration.eye_in_hand
@@ -509,7 +259,7 @@ def _target(
     orientation_from = s.orientation_from
     ws = options.workspace
     yaw_deg = None
-    if cal.dof == 4:
+    if dof == 4:
         yaw, orientation_from = _yaw(axis, ws, current, orientation_from, reasons)
         yaw_deg = float(np.rad2deg(yaw))  # as chosen: a multi-turn range keeps its turn
         base_T_grasp = core.grasp_pose_4dof(p, yaw, flange_z)
@@ -521,12 +271,7 @@ def _target(
         if not axis_used:
             orientation_from = "current_pose" if current is not None else "default"
     base_T_approach = core.approach_pose(base_T_grasp, options.approach_m, approach)
-    for region in (r for r in (ws.cylinder, ws.box) if r is not None):
-        why = region.violation(base_T_grasp[:3, 3])
-        if why is None and (why := region.violation(base_T_approach[:3, 3])) is not None:
-            why = f"approach pose {why}"  # the grasp fits, the way in does not
-        if why is not None:
-            reasons.append(why)
+    reasons += violations(ws, base_T_grasp, base_T_approach)
     distance_m = float(np.linalg.norm(p))
     if options.max_distance_m is not None and distance_m > options.max_distance_m:
         reasons.append(
@@ -585,26 +330,7 @@ def _yaw(
     return 0.5 * (lo + hi), "default"
 
 
-def _workspace_dict(ws: Workspace, dof: int) -> dict:
-    out: dict = {}
-    if ws.cylinder is not None:
-        c = ws.cylinder
-        out["cylinder"] = {
-            "centre_xy_m": [float(v) for v in c.centre_xy_m],
-            "z_min_m": float(c.z_min_m),
-            "z_max_m": float(c.z_max_m),
-            "radius_m": float(c.radius_m),
-        }
-    if ws.box is not None:
-        out["box"] = {"min_m": [float(v) for v in ws.box.min_m], "max_m": [float(v) for v in ws.box.max_m]}
-    if ws.yaw_range_deg is not None and dof == 4:
-        out["yaw_range_deg"] = [float(v) for v in ws.yaw_range_deg]
-    if out:
-        out["given_by"] = {k: v for k, v in sorted(ws.given_by.items()) if k in out}
-    return out
-
-
-def _uncertainty_dict(cal: _Calibration, options: GraspOptions) -> dict:
+def _uncertainty_dict(cal: Calibration, options: GraspOptions) -> dict:
     source = f"the calibration's uncertainty.transforms entry for {cal.x_key}"
     if cal.sigma_from == "covariance":
         method = f"first order from the 6x6 covariance in {source}"

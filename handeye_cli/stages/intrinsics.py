@@ -7,6 +7,7 @@ process pool). The recording's intrinsics only seed the detection; no robot pose
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -135,7 +136,8 @@ def run(views: Views, options: Options) -> Outcome:
         vs = views.views[cid]
         w, h = views.sizes[cid]
         if options.select is not None and options.select < len(vs):
-            first = calibrate(vs, w, h, options.intrinsics)
+            # only its views and poses are used: no resampled sigma for this first pass
+            first = calibrate(vs, w, h, dataclasses.replace(options.intrinsics, sigma_method="linearised"))
             keep_names = set(first.views)
             usable = [k for k, v in enumerate(vs) if v.name in keep_names]
             picked = select_views([vs[k] for k in usable], first.rvecs, w, h, options.select)
@@ -207,6 +209,7 @@ def camera_entries(out: Outcome) -> list[dict]:
             "corner_sigma_px": res.corner_sigma_px,
             "n_views": len(res.views),
             "sigma": sigma,
+            "sigma_method": res.sigma_method,
         }
         rig = out.rigs.get(cid)
         if rig is not None:
@@ -219,6 +222,19 @@ def camera_entries(out: Outcome) -> list[dict]:
             entry["cam0_T_cam_matrix"] = rig.cam0_T_cam.tolist()
         entries.append(entry)
     return entries
+
+
+def _sigma_method_text(res: IntrinsicsResult) -> str:
+    if res.sigma_method == "linearised" or res.cov_linearised is None:
+        return f"{res.sigma_method} (Gauss-Newton covariance at the corner noise)"
+    lin = np.sqrt(np.maximum(np.diag(res.cov_linearised), 0.0))
+    ratio = ", ".join(
+        f"{n} x{res.sigma[n] / v:.1f}" for n, v in zip(res.param_names[:4], lin[:4], strict=True) if v > 0
+    )
+    return (
+        f"{res.sigma_method} over the views where it exceeds the linearised covariance "
+        f"({ratio} the linearised sigma)"
+    )
 
 
 def summary(out: Outcome) -> str:
@@ -237,6 +253,7 @@ def summary(out: Outcome) -> str:
             f"corner noise {res.corner_sigma_px:.3f} px"
             + (f", soft_l1 at {res.robust_scale_px:.3f} px" if res.robust_scale_px else "")
         )
+        lines.append(f"  1-sigma: {_sigma_method_text(res)}")
         lines.append(
             f"  fx {res.K[0, 0]:.2f} +- {s['fx']:.2f}, fy {res.K[1, 1]:.2f} +- {s['fy']:.2f}, "
             f"cx {res.K[0, 2]:.2f} +- {s['cx']:.2f}, cy {res.K[1, 2]:.2f} +- {s['cy']:.2f} px"
@@ -252,6 +269,13 @@ def summary(out: Outcome) -> str:
             )
         for name, rms in res.dropped:
             lines.append(f"  dropped {name}: RMS {rms:.3f} px")
+        if res.model == "thin_prism" and s["cx"] > 0:
+            lines.append(
+                f"warning: {cid}: thin_prism's cx, cy trade with a tilt of the camera frame (p1, p2, s1..s4 "
+                "absorb it to second order): the principal point may be tens of px off and even the "
+                f"{res.sigma_method} sigma can be optimistic there (docs/intrinsics.md); "
+                "--fix-principal-point or rational_polynomial if you need it"
+            )
         t = c["tilts_deg"]
         lines.append(f"  board tilt {t.min():.0f}-{t.max():.0f} deg (median {np.median(t):.0f})")
         if c["empty_names"]:

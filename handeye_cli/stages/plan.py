@@ -93,10 +93,12 @@ def _robot(rb: sim.RobotSpec) -> dict:
 
 
 def abc_deg(R: np.ndarray) -> list[float]:
-    """KUKA A, B, C of a rotation, ``R = Rz(A) Ry(B) Rx(C)``, degrees (the ``kuka`` pose preset)."""
-    from scipy.spatial.transform import Rotation
+    """KUKA A, B, C of a rotation, ``R = Rz(A) Ry(B) Rx(C)``, degrees (the ``kuka`` pose preset).
 
-    return [float(v) for v in Rotation.from_matrix(R).as_euler("ZYX", degrees=True)]
+    The inverse of what the ``kuka`` preset reads (io/readers/controllers.py): both use se3's Euler
+    converters, tested against SciPy's.
+    """
+    return [float(v) for v in np.rad2deg(se3.euler_from_matrix(R, "ZYX"))]
 
 
 def yaw_deg(R: np.ndarray) -> float:
@@ -187,6 +189,9 @@ def run(doc: dict, *, source: str, options: PlanOptions, provenance: dict) -> di
     baseline = _random_baseline(sc, n, options.seed, noise, constraint, dof)
     if baseline is not None:
         predicted["random_baseline"] = baseline
+    bound = pose_pair_crlb(sc, plan.base_T_flange, plan.cam_T_target, noise, constraint, dof)
+    if bound is not None:
+        predicted["pose_pair_crlb"] = bound
     chk = plan.check
     checks = {
         "candidates": {
@@ -216,6 +221,44 @@ def run(doc: dict, *, source: str, options: PlanOptions, provenance: dict) -> di
         "predicted": predicted,
         "checks": checks,
         "provenance": provenance,
+    }
+
+
+def pose_pair_crlb(
+    sc: sim.Scenario,
+    base_T_flange: np.ndarray,
+    cam_T_target: np.ndarray,
+    noise: core.PlanNoise,
+    constraint: VerticalConstraint | None,
+    dof: int,
+) -> dict | None:
+    """Cramer-Rao bound of X from these poses' pose pairs (cam0's PnP covariance at the corner sigma).
+
+    None when the bound cannot be formed (an unobservable direction).
+    """
+    from handeye_cli.core.pnp import _jacobian
+    from handeye_cli.core.solve.crlb import cramer_rao_bound
+
+    obj, cam = sc.board.object_points(), sc.cameras[0]
+    covariances = []
+    for C in cam_T_target:
+        J = _jacobian(C, obj, cam.project(se3.apply_T(C, obj)), cam)
+        covariances.append(noise.corner_sigma_px**2 * np.linalg.inv(J.T @ J))
+    try:
+        b = cramer_rao_bound(
+            base_T_flange, cam_T_target, sc.configuration, sc.X, sc.Y,
+            robot_sigma_deg=float(np.rad2deg(noise.robot_sigma_rad)), robot_sigma_mm=1e3 * noise.robot_sigma_m,
+            cam_covariances=np.array(covariances), dof=dof, constraint=constraint,
+        )  # fmt: skip
+    except (UnsolvableError, InputError):
+        return None
+    return {
+        "name": UNKNOWNS[sc.configuration][0],
+        "rot_sigma_deg": [float(v) for v in b.sigma_X_deg],
+        "trans_sigma_mm": [float(v) for v in b.sigma_X_mm],
+        "rot_deg": b.rot_X_deg,
+        "trans_mm": b.trans_X_mm,
+        "method": "Cramer-Rao bound of the pose pairs (core/solve/crlb.py), cam0's PnP covariance per pose",
     }
 
 
@@ -282,6 +325,12 @@ def summary(plan: dict) -> str:
         lines.append(
             f"  vs {base['n_poses']} random poses: trans [{', '.join(f'{v:.2f}' for v in base['trans_sigma_mm'])}] "
             f"mm (norm {norm:.2f} vs {float(np.linalg.norm(base['trans_sigma_mm'])):.2f} mm)"
+        )
+    crlb = pred.get("pose_pair_crlb")
+    if crlb:
+        lines.append(
+            f"Cramer-Rao bound of {crlb['name']} from these poses' pose pairs: {crlb['rot_deg']:.4f} deg, "
+            f"{crlb['trans_mm']:.3f} mm (RMS error of the best estimator without corners)"
         )
     sol = chk["solvability"]
     lines.append(f"solvable: smallest relative singular value {sol['smallest_relative_sv']:.3g}")

@@ -10,7 +10,9 @@ from handeye_cli.convert import UNKNOWNS, pose_with_matrix
 from handeye_cli.core.se3 import rotation_distance
 from handeye_cli.core.solve import VerticalConstraint, loop_residuals, solve
 from handeye_cli.errors import HandeyeError, InputError
+from handeye_cli.io.views import PoseSet
 from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict, schema_id
+from handeye_cli.stages.solve_refine import noise_report, refine_corners, refine_pose_pairs  # noqa: F401 (re-exported)
 from handeye_cli.stages.solve_text import noise_words, ros_static_transform, summary  # noqa: F401 (re-exported)
 
 #: Constraint keys of the pose set (docs/four-dof.md#what-the-user-gives) and the CLI options that override them.
@@ -35,50 +37,25 @@ class SolveOptions:
     dof: int | None = None
     pairs: str = "all"
     constraints: dict | None = None  # overrides of the pose set's constraints, metres
-    refine: bool | None = None  # None: refine when the pose set has corners
+    refine: bool | None = None  # None: refine (pose pairs: maximum likelihood; corners: the bundle)
     robot_sigma_mm: float = 0.2
     robot_sigma_deg: float = 0.02
     cam_sigma_mm: float | None = None
     cam_sigma_deg: float | None = None
-    loss: str = "linear"
+    loss: str | None = None  # None: POSE_PAIR_LOSS on pose pairs, linear in the corner bundle
     corner_sigma_px: float | None = None  # None: from the PnP residuals
     estimate_rig: bool = False
     systematic: str = "none"
     estimate_noise: bool = True  # variance components from the residuals; False trusts the sigmas given
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
-class PoseArrays:
-    """The reference camera's view of a pose set, as arrays."""
-
-    configuration: Configuration
-    indices: list[int]  # frame indices of the pose set
-    base_T_flange: np.ndarray  # (N, 4, 4) reported flange in base, m
-    cam_T_target: np.ndarray  # (N, 4, 4) board in cam0, m
-    cov_cam_T_target: np.ndarray | None = None  # (N, 6, 6) when every cam0 observation carries one
+#: The reference camera's view of a pose set, as arrays: the pose set's view (handeye_cli.io.views).
+PoseArrays = PoseSet
 
 
-def pose_arrays(doc: dict, source: str) -> PoseArrays:
-    """Robot poses and cam0 board poses of every frame that cam0 observed."""
-    P, C, idx, cov = [], [], [], []
-    for f in doc["frames"]:
-        obs = [o for o in f["observations"] if o["camera_id"] == "cam0"]
-        if not obs:
-            continue
-        where = f"{source}: frames[{f['index']}]"
-        P.append(pose_from_dict(f["base_T_flange"], f"{where}.base_T_flange"))
-        C.append(pose_from_dict(obs[0]["cam_T_target"], f"{where}.cam_T_target"))
-        idx.append(int(f["index"]))
-        cov.append(obs[0].get("cov_cam_T_target"))
-    if not P:
-        raise InputError(f"{source}: no frame has an observation by cam0, the reference camera")
-    return PoseArrays(
-        configuration=Configuration(doc["configuration"]),
-        indices=idx,
-        base_T_flange=np.stack(P),
-        cam_T_target=np.stack(C),
-        cov_cam_T_target=np.asarray(cov, dtype=float) if all(c is not None for c in cov) else None,
-    )
+def pose_arrays(doc: dict, source: str) -> PoseSet:
+    """Robot poses and cam0 board poses of every frame that cam0 observed (InputError if none)."""
+    return PoseSet.from_doc(doc, source)
 
 
 def merged_constraints(doc: dict, overrides: dict | None) -> tuple[dict, dict]:
@@ -126,11 +103,11 @@ def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> d
             pairs=options.pairs,
         )
         with_corners = has_corners(doc)
-        refine = with_corners if options.refine is None else options.refine
+        refine = True if options.refine is None else options.refine
         if refine and with_corners:
-            refinement = _refine_corners(doc, source, arrays, result, options, constraint)
+            refinement = refine_corners(doc, source, arrays, result, options, constraint)
         elif refine:
-            refinement = _refine_pose_pairs(arrays, result, options, constraint)
+            refinement = refine_pose_pairs(arrays, result, options, constraint)
         else:
             refinement = None
     except HandeyeError as err:  # the maths knows no file names: say which input it was
@@ -161,8 +138,9 @@ def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> d
         if "sigma_m" in constraint_source:
             vc["sigma_given_by"] = constraint_source["sigma_m"]
         out["vertical_correction"] = vc
+    sources = {f["index"]: {"source": f["source"]} for f in doc["frames"] if "source" in f}  # file, or topic
     out["residuals"] = [
-        {"index": i, "rot_deg": float(r), "trans_mm": float(t)}
+        {"index": i, "rot_deg": float(r), "trans_mm": float(t), **sources.get(i, {})}
         for i, r, t in zip(arrays.indices, rot_deg, trans_mm, strict=True)
     ]
     out["observability"] = _observability(diag, result.dof)
@@ -231,7 +209,7 @@ def _uncertainty(cfg: Configuration, refinement: dict | None, vc: dict | None) -
         unc["method"] = refinement["summary"]["method"]
         unc["transforms"] = refinement["sigmas"]
     else:
-        unc["method"] = "none: the linear solvers give no covariance; use --refine"
+        unc["method"] = "none: the linear solvers give no covariance; drop --no-refine"
     if refinement is not None and refinement.get("noise"):
         unc["noise"] = refinement["noise"]
     if vc is not None and vc.get("applied"):
@@ -242,102 +220,6 @@ def _uncertainty(cfg: Configuration, refinement: dict | None, vc: dict | None) -
     return unc
 
 
-def _refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constraint) -> dict:
-    """Robot-world refinement with robot priors (docs/solvers.md#pose-pairs-only)."""
-    from handeye_cli.core.solve.refine import refine
-
-    cam_covariances = arrays.cov_cam_T_target
-    cam_deg, cam_mm, estimated = options.cam_sigma_deg, options.cam_sigma_mm, False
-    if cam_deg is None or cam_mm is None:
-        # no stated camera accuracy: take it from the linear solution's loop scatter, less the robot's share
-        rot, trans = loop_residuals(
-            result.X, result.Y, arrays.base_T_flange, arrays.cam_T_target, arrays.configuration
-        )
-        rms_deg = float(np.sqrt(np.mean(rot**2) / 3.0))
-        rms_mm = float(np.sqrt(np.mean(trans**2) / 3.0))
-        cam_deg = cam_deg or max(np.sqrt(max(rms_deg**2 - options.robot_sigma_deg**2, 0.0)), 1e-3)
-        cam_mm = cam_mm or max(np.sqrt(max(rms_mm**2 - options.robot_sigma_mm**2, 0.0)), 1e-3)
-        estimated = True
-    r = refine(
-        arrays.base_T_flange,
-        arrays.cam_T_target,
-        arrays.configuration,
-        result.X,
-        result.Y,
-        cam_sigma_deg=cam_deg,
-        cam_sigma_mm=cam_mm,
-        robot_sigma_deg=options.robot_sigma_deg,
-        robot_sigma_mm=options.robot_sigma_mm,
-        dof=result.dof,
-        constraint=constraint,
-        loss=options.loss,
-        cam_covariances=cam_covariances,
-        estimate_noise=options.estimate_noise,
-    )
-    if r.noise is not None:
-        robot_deg = float(np.degrees(r.noise.sigmas["robot_rad"]))
-        robot_mm = float(1e3 * r.noise.sigmas["robot_m"])
-        if "cam_rad" in r.noise.sigmas:
-            cam_deg = float(np.degrees(r.noise.sigmas["cam_rad"]))
-            cam_mm = float(1e3 * r.noise.sigmas["cam_m"])
-    else:
-        robot_deg, robot_mm = options.robot_sigma_deg, options.robot_sigma_mm
-    x_key, y_key = UNKNOWNS[arrays.configuration]
-    sig = _transform_sigmas(x_key, y_key, r)
-    corrections = [
-        {
-            "index": i,
-            "rot_deg": [float(v) for v in np.rad2deg(c[:3])],
-            "trans_mm": [float(v) for v in 1e3 * c[3:]],
-        }
-        for i, c in zip(arrays.indices, r.robot_corrections, strict=True)
-    ]
-    info = {
-        "method": "robot-world refinement of the pose pairs with robot priors (docs/solvers.md#pose-pairs-only)",
-        "cam_sigma_deg": float(cam_deg),
-        "cam_sigma_mm": float(cam_mm),
-        "cam_sigma_estimated": estimated or r.noise is not None,
-        "cam_covariances": "per pose, from the pose set"
-        if cam_covariances is not None
-        else "per-axis sigmas",
-        "robot_sigma_deg": robot_deg,
-        "robot_sigma_mm": robot_mm,
-        "loss": options.loss,
-        **{k: v for k, v in r.diagnostics.items() if isinstance(v, (int, float, str, bool))},
-    }
-    return {
-        "sigmas": sig,
-        "robot_corrections": corrections,
-        "summary": info,
-        "X": r.X,
-        "Y": r.Y,
-        "noise": noise_report(r.noise, options),
-    }
-
-
-def _transform_sigmas(x_key: str, y_key: str, r) -> list[dict]:
-    """1-sigma per axis of X and Y and each one's 6x6 covariance block.
-
-    The covariance is of ``[rotation vector (rad), translation (m)]`` as left
-    perturbations (``R = exp(dr) R_hat``, ``t = t_hat + dt``), the order of
-    ``refine`` and ``bundle_adjust``; `grasp` propagates it with the
-    rotation-translation correlation that per-axis sigmas lose.
-    """
-    cov = np.asarray(r.covariance)
-    return [
-        {
-            "name": name,
-            "rot_sigma_deg": [float(v) for v in rot],
-            "trans_sigma_mm": [float(v) for v in trans],
-            "covariance": cov[k : k + 6, k : k + 6].tolist(),
-        }
-        for name, rot, trans, k in (
-            (x_key, r.sigma_X_deg, r.sigma_X_mm, 0),
-            (y_key, r.sigma_Y_deg, r.sigma_Y_mm, 6),
-        )
-    ]
-
-
 def has_corners(doc: dict) -> bool:
     """Corners, board points and intrinsics: what the reprojection refinement needs."""
     return bool(
@@ -345,134 +227,6 @@ def has_corners(doc: dict) -> bool:
         and doc.get("cameras")
         and all("corners_px" in f["observations"][0] for f in doc["frames"])
     )
-
-
-def _refine_corners(
-    doc: dict, source: str, arrays: PoseArrays, result, options: SolveOptions, constraint
-) -> dict:
-    """Reprojection refinement of every camera's corners with robot corrections (section 9)."""
-    from handeye_cli.convert import camera_from_dict
-    from handeye_cli.core.solve.bundle import bundle_adjust
-
-    cams = doc["cameras"]
-    index = {c["camera_id"]: k for k, c in enumerate(cams)}
-    cameras = [camera_from_dict(c) for c in cams]
-    cam0_T_cams = [np.eye(4)] + [
-        pose_from_dict(c["cam0_T_cam"], f"{source}: cameras[{k}].cam0_T_cam") if "cam0_T_cam" in c else None
-        for k, c in enumerate(cams[1:], start=1)
-    ]
-    if any(T is None for T in cam0_T_cams) and not options.estimate_rig:
-        missing = [c["camera_id"] for c, T in zip(cams, cam0_T_cams, strict=True) if T is None]
-        raise InputError(f"{source}: cameras {', '.join(missing)} have no cam0_T_cam; pass --estimate-rig")
-    observations = []
-    frames = [f for f in doc["frames"] if f["index"] in set(arrays.indices)]
-    for f in frames:
-        row: list = [None] * len(cams)
-        for o in f["observations"]:
-            if "corners_px" in o:
-                row[index[o["camera_id"]]] = {
-                    "corners_px": np.asarray(o["corners_px"], dtype=float),
-                    "point_ids": np.asarray(o["point_ids"], dtype=int),
-                }
-        observations.append(row)
-    r = bundle_adjust(
-        arrays.base_T_flange,
-        observations,
-        cameras,
-        np.asarray(doc["object_points_m"], dtype=float),
-        arrays.configuration,
-        robot_sigma_mm=options.robot_sigma_mm,
-        robot_sigma_deg=options.robot_sigma_deg,
-        corner_sigma_px=options.corner_sigma_px,
-        cam0_T_cams=None if options.estimate_rig else cam0_T_cams,
-        estimate_rig=options.estimate_rig,
-        X0=result.X,
-        Y0=result.Y,
-        dof=result.dof,
-        constraint=constraint,
-        systematic=options.systematic,
-        loss=options.loss,
-        estimate_noise=options.estimate_noise,
-    )
-    x_key, y_key = UNKNOWNS[arrays.configuration]
-    corrections = [
-        {
-            "index": i,
-            "rot_deg": [float(v) for v in r.robot_correction_deg[k]],
-            "trans_mm": [float(v) for v in r.robot_correction_mm[k]],
-            "rot_sigma_deg": [float(v) for v in r.robot_correction_sigma_deg[k]],
-            "trans_sigma_mm": [float(v) for v in r.robot_correction_sigma_mm[k]],
-            "reproj_rms_px": float(r.reproj_rms_px_per_frame[k]),
-        }
-        for k, i in enumerate(arrays.indices)
-    ]
-    info = {
-        "method": "reprojection refinement of every camera's corners with robot priors (docs/solvers.md#corner-bundle)",
-        "corner_sigma_px": float(r.corner_sigma_px),
-        "corner_sigma_estimated": bool(r.corner_sigma_estimated),
-        "robot_sigma_deg": float(r.robot_sigma_deg),
-        "robot_sigma_mm": float(r.robot_sigma_mm),
-        "loss": options.loss,
-        "iterations": int(r.n_iterations),
-        "cost_before": float(r.cost_before),
-        "cost_after": float(r.cost_after),
-        "cameras": len(cams),
-        **{k: v for k, v in r.diagnostics.items() if isinstance(v, (int, float, str, bool))},
-    }
-    if r.systematic is not None and options.systematic != "none":
-        names = r.systematic.model.parameter_names
-        info["systematic"] = {
-            "model": options.systematic,
-            "values": {n: float(v) for n, v in zip(names, r.systematic_values, strict=True)},
-            "sigmas": {
-                n: (None if np.isnan(v) else float(v))
-                for n, v in zip(names, r.systematic_sigmas, strict=True)
-            },
-            "unobservable": list(r.systematic.unobservable),
-        }
-    sig = _transform_sigmas(x_key, y_key, r)
-    return {
-        "sigmas": sig,
-        "robot_corrections": corrections,
-        "summary": info,
-        "X": r.X,
-        "Y": r.Y,
-        "reproj_rms_px": float(r.reproj_rms_px),
-        "cam0_T_cams": r.cam0_T_cams,
-        "noise": noise_report(r.noise, options),
-    }
-
-
-_NOISE_UNITS = {
-    "robot_m": ("robot_sigma_mm", 1e3),
-    "robot_rad": ("robot_sigma_deg", float(np.degrees(1.0))),
-    "cam_m": ("cam_sigma_mm", 1e3),
-    "cam_rad": ("cam_sigma_deg", float(np.degrees(1.0))),
-    "cam_scale": ("cam_covariance_scale", 1.0),  # 1-sigma factor on the pose set's covariances
-}
-
-
-def noise_report(noise, options: SolveOptions) -> dict | None:
-    """The variance-component estimate in human units (``_mm``, ``_deg``, ``_px``), or None."""
-    if noise is None:
-        return None
-    out: dict = {
-        "method": "variance-component estimation from the residuals (Foerstner; docs/solvers.md)",
-        "iterations": int(noise.iterations),
-        "converged": bool(noise.converged),
-    }
-    for group, sigma in noise.sigmas.items():
-        if group.startswith("corner_px."):
-            key, factor = f"corner_sigma_px.{group.split('.', 1)[1]}", 1.0
-        else:
-            key, factor = _NOISE_UNITS[group]
-        out[key] = {
-            "estimate": float(sigma * factor),
-            "given": float(noise.given[group] * factor),
-            "from_data": bool(noise.estimated[group]),
-            "redundancy": float(noise.redundancy[group]),
-        }
-    return out
 
 
 def _rig_cameras(cameras: list[dict], cam0_T_cams, estimated: bool) -> list[dict]:

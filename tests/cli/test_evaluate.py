@@ -160,7 +160,9 @@ def test_cross_validation_names_the_injected_bad_pose(tmp_path):
     poses, truth_path = _simulate(tmp_path, "eye_in_hand", "arm6", errors)
     bad = [f["index"] for f in read_artefact(truth_path, "ground_truth")["frames"] if f["outlier"]]
     calib = _solve(poses, tmp_path / "calib.yaml", "--no-refine")
-    report, result = _evaluate(calib, poses, tmp_path / "r.yaml", "--no-plots", "--no-poses-curve")
+    report, result = _evaluate(
+        calib, poses, tmp_path / "r.yaml", "--cv", "loo", "--no-plots", "--no-poses-curve"
+    )
     cv = report["cross_validation"]
     assert cv["method"] == "leave-one-out" and len(cv["folds"]) == 12
     assert [f["index"] for f in cv["flagged"]] == bad
@@ -234,12 +236,13 @@ def test_plots_and_report_are_valid_and_byte_identical_on_a_rerun(tmp_path):
         d.mkdir()
         # with a solver comparison, whose wall times go to stderr only
         report, _ = _evaluate(
-            calib, poses, d / "report.yaml", "--cv", "kfold:4", "--solvers", "kronecker", "-q"
+            calib, poses, d / "report.yaml", "--cv", "kfold:4", "--solvers", "kronecker", "--all-plots", "-q"
         )
         outputs[run] = {p.name: p.read_bytes() for p in sorted(d.iterdir())}
     names = ["report.md", "report.yaml", "report_convergence.png", "report_residuals.png", "report_scene.png"]
-    assert sorted(outputs["a"]) == names
-    assert report["plots"] == ["report_residuals.png", "report_convergence.png", "report_scene.png"]
+    assert sorted(outputs["a"]) == sorted([*names, "report_summary.png"])
+    drawn = ["report_summary.png", "report_residuals.png", "report_convergence.png", "report_scene.png"]
+    assert report["plots"] == drawn
     for name, data in outputs["a"].items():
         if name.endswith(".png"):
             assert (
@@ -252,7 +255,8 @@ def test_plots_and_report_are_valid_and_byte_identical_on_a_rerun(tmp_path):
 
     assert imread(tmp_path / "a" / "report_scene.png").shape[:2] == (700, 800)
     md = outputs["a"]["report.md"].decode()
-    assert "![residuals](report_residuals.png)" in md and "## Per pose" in md
+    assert "![summary](report_summary.png)" in md and "![residuals](report_residuals.png)" in md
+    assert "## Per pose" in md
     assert "## Solver comparison" in md and "time" not in md and " ms" not in md
     assert report["convergence"]["rows"][-1]["n_poses"] == 12
     assert yaml.safe_load(outputs["a"]["report.yaml"])["provenance"]["inputs"].keys() == {
@@ -279,7 +283,7 @@ def test_a_pose_pair_table_without_corners_is_evaluated_without_reprojection(eih
 @pytest.mark.parametrize(
     ("extra", "needle"),
     [
-        (["--cv", "kfold:1"], "--cv 'kfold:1': expected loo, kfold:K"),
+        (["--cv", "kfold:1"], "--cv 'kfold:1': expected auto, loo, kfold:K"),
         (["--cv", "kfold:40"], "only 12 poses"),
         (["--solvers", "kronecker,magic"], "unknown solver 'magic'"),
         (["--plots", "missing_dir"], "not a directory"),

@@ -124,14 +124,14 @@ def _pairs_table(tmp_path, kind: str, n: int = 10):
 @pytest.mark.parametrize("kind", ["identical", "translation"])
 def test_degenerate_pose_sets_give_a_report_plots_and_a_clear_message(tmp_path, kind):
     calib, table = _pairs_table(tmp_path, kind)
-    report, result = _evaluate(calib, table, tmp_path / "r.yaml")
+    report, result = _evaluate(calib, table, tmp_path / "r.yaml", "--all-plots")
     m = report["metrics"]
     assert m["n_poses"] == 10 and m["loop_trans_rms_mm"] < 1e-9  # the true X and Y close every loop
     assert all("refused" in f for f in report["cross_validation"]["folds"])
     assert all("refused" in r for r in report["convergence"]["rows"])
     assert "cross-validation: no fold of the poses could be solved" in result.stderr
     assert "poses curve: no subset of the poses could be solved" in result.stderr
-    for name in ("r_residuals.png", "r_convergence.png", "r_scene.png"):
+    for name in ("r_summary.png", "r_residuals.png", "r_convergence.png", "r_scene.png"):
         assert (tmp_path / name).read_bytes().startswith(b"\x89PNG\r\n\x1a\n"), name
     assert "no fold of the poses could be solved" in (tmp_path / "r.md").read_text()
 

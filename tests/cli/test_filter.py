@@ -77,14 +77,24 @@ def test_injected_outliers_go_with_their_reason_and_solving_improves(
     assert "frame" in result.stderr and "moving" in result.stderr
 
     errors = {}
-    for name, path in (("filtered", kept), ("unfiltered", every)):
+    runs = (
+        ("filtered", kept, []),
+        ("unfiltered", every, []),
+        ("unfiltered_linear", every, ["--loss", "linear"]),
+    )
+    for name, path, extra in runs:
         out = tmp_path / f"{name}_calib.yaml"
-        assert run_cli(["solve", str(path), "-o", str(out), "-q"]).exit_code == 0  # refined on the corners
+        assert (
+            run_cli(["solve", str(path), "-o", str(out), "-q", *extra]).exit_code == 0
+        )  # refined on the corners
         errors[name] = _x_error(out, truth, key)
-    # measured (eye_to_hand / eye_in_hand): filtered 0.10 deg, 1.04 / 0.89 mm; unfiltered 24 / 20 deg,
-    # 297 / 50 mm (refined on the corners in both; a 640x480 camera sees the board from 0.6-0.8 m)
-    assert errors["filtered"][1] < 0.5 * errors["unfiltered"][1], errors
+    # measured (eye_to_hand / eye_in_hand): filtered 0.10 / 0.11 deg, 1.03 / 0.90 mm; unfiltered with the
+    # non-robust loss 24 / 20 deg, 297 / 50 mm (session 2); unfiltered with the default per-frame robust
+    # loss 0.04 / 0.43 deg, 0.64 / 0.99 mm: it down-weights the wrong frames itself (a 640x480 camera
+    # sees the board from 0.6-0.8 m)
+    assert errors["filtered"][1] < 0.5 * errors["unfiltered_linear"][1], errors
     assert errors["filtered"][1] < 2.5 and errors["filtered"][0] < 0.3, errors
+    assert errors["unfiltered"][1] < 2.5 and errors["unfiltered"][0] < 0.6, errors
 
 
 def _inverted_table(det_path, *, invert_robot: bool, invert_camera: bool = False) -> dict:

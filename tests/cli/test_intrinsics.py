@@ -3,6 +3,7 @@ readers and by OpenCV with the same projections, and bad input refused."""
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -86,9 +87,14 @@ def test_detect_takes_the_written_cameras_and_rig(calibrated, tmp_path):
         assert np.all(d < 2 * np.array([s["fx_px"], s["fy_px"], s["cx_px"], s["cy_px"]]))
 
 
-def _entry(model: str, seed: int = 3) -> tuple[dict, object]:
+@functools.cache
+def _calibrated(model: str, seed: int):
     views, _ = synth_views(model, seed)
-    res = calibrate(views, W, H, IntrinsicsOptions(model=model))
+    return calibrate(views, W, H, IntrinsicsOptions(model=model))  # thin_prism: bootstrap sigma, ~10 s
+
+
+def _entry(model: str, seed: int = 3) -> tuple[dict, object]:
+    res = _calibrated(model, seed)
     return camera_entries(Outcome(cameras={"cam0": res})), res
 
 
@@ -100,6 +106,8 @@ def _entry(model: str, seed: int = 3) -> tuple[dict, object]:
         ("rational_polynomial", "left_camera_info.yaml"),
         ("equidistant", "fisheye.yaml"),
         ("equidistant", "cameras.yaml"),
+        ("thin_prism", "camera.yaml"),
+        ("thin_prism", "cameras.yaml"),
     ],
 )
 def test_written_files_read_back_with_the_same_projections(tmp_path, model, name):
@@ -124,6 +132,83 @@ def test_written_files_read_back_with_the_same_projections(tmp_path, model, name
         assert fs.getNode("rms_px").real() == pytest.approx(res.rms_px, rel=1e-15)
         assert int(fs.getNode("image_width").real()) == W
         fs.release()
+
+
+def test_thin_prism_calibration_feeds_pnp_exactly(tmp_path):
+    """intrinsics -> file -> the camera detect reads -> PnP, on views simulated through thin_prism."""
+    import cv2
+
+    from handeye_cli.core.board import BoardSpec
+    from handeye_cli.core.pnp import pose_from_corners
+
+    entries, res = _entry("thin_prism")
+    (path,) = write_cameras(tmp_path / "camera.yaml", entries, "opencv")
+    cam = read_intrinsics(path, "cam0", lambda c: (W, H)).cameras["cam0"]
+    assert cam.distortion_model == "thin_prism" and cam.dist.size == 12 and np.any(cam.dist[8:] != 0)
+    np.testing.assert_array_equal(cam.dist, res.dist)
+    board = BoardSpec.from_dict({"type": "chessboard", "squares_x": 11, "squares_y": 8, "square_mm": 30.0})
+    obj = board.object_points()
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        R = se3.matrix_from_rotvec(rng.normal(0, 0.35, 3))
+        cam_T_target = se3.make_T(R, [0.0, 0.0, 0.55] - R @ obj.mean(axis=0) + rng.normal(0, 0.03, 3))
+        rvec, tvec = cv2.Rodrigues(cam_T_target[:3, :3])[0], cam_T_target[:3, 3]
+        corners, _ = cv2.projectPoints(obj, rvec, tvec, res.K, res.dist)  # OpenCV, 12 coefficients
+        corners = corners.reshape(-1, 2)
+        np.testing.assert_allclose(cam.project(se3.apply_T(cam_T_target, obj)), corners, rtol=0, atol=1e-9)
+        det = pose_from_corners(corners, np.arange(len(obj)), board, cam)
+        assert det.ok and det.reproj_rms_px < 1e-9
+        np.testing.assert_allclose(det.cam_T_target, cam_T_target, rtol=0, atol=1e-9)
+
+
+def test_thin_prism_summary_warns_about_the_principal_point():
+    from handeye_cli.stages.intrinsics import summary
+
+    _, res = _entry("thin_prism")
+    cov = {"camera_id": "cam0", "tilts_deg": np.array([10.0, 30.0]), "empty_names": []}
+    text = summary(Outcome(cameras={"cam0": res}, coverage=[cov]))
+    assert "warning: cam0: thin_prism's cx, cy trade with a tilt of the camera frame" in text
+    # the method of the 1-sigma is named, with how much wider than the linearised one it is
+    assert "1-sigma: bootstrap over the views where it exceeds the linearised covariance (fx x" in text
+    _, plain = _entry("plumb_bob")
+    plain_text = summary(Outcome(cameras={"cam0": plain}, coverage=[cov]))
+    assert "tilt of the camera frame" not in plain_text
+    assert "1-sigma: linearised (Gauss-Newton covariance at the corner noise)" in plain_text
+
+
+def test_sigma_method_is_written_with_the_camera(tmp_path):
+    entries, res = _entry("thin_prism")
+    assert entries[0]["sigma_method"] == res.sigma_method == "bootstrap"
+    (path,) = write_cameras(tmp_path / "cameras.yaml", entries, "ours")
+    doc = yaml_codec.load(path.read_bytes(), "cameras.yaml")
+    assert doc["cameras"][0]["sigma_method"] == "bootstrap"
+    assert doc["cameras"][0]["sigma"]["cx_px"] == pytest.approx(res.sigma["cx"], rel=1e-12)
+    assert _entry("plumb_bob")[0][0]["sigma_method"] == "linearised"
+
+
+@pytest.mark.slow
+def test_detect_takes_a_thin_prism_calibration(calibrated, tmp_path):
+    """The sample session's corners calibrated as thin_prism, then detect with that file (~1 min)."""
+    out, _ = calibrated
+    det = tmp_path / "det.yaml"
+    res = run_cli(
+        ["detect", str(SESSION), "--intrinsics", str(out / "cameras.yaml"), "-o", str(det), "-j", "1"]
+    )
+    assert res.exit_code == 0, res.stderr
+    thin = tmp_path / "cameras_thin.yaml"
+    res = run_cli(["intrinsics", str(det), "--model", "thin_prism", "-o", str(thin), "-q"])
+    assert res.exit_code == 0, res.stderr
+    det2 = tmp_path / "det2.yaml"
+    res = run_cli(["detect", str(SESSION), "--intrinsics", str(thin), "-o", str(det2), "-j", "1"])
+    assert res.exit_code == 0, res.stderr
+    got = yaml_codec.load(det2.read_bytes(), "det2")
+    want = yaml_codec.load(thin.read_bytes(), "thin")["cameras"]
+    for cam, w in zip(got["cameras"], want, strict=True):
+        assert cam["distortion_model"] == "thin_prism" and len(cam["dist"]) == 12
+        np.testing.assert_array_equal(cam["dist"], w["dist"])
+    first = yaml_codec.load(det.read_bytes(), "det")["frames"]
+    n_ok = [sum(f["status"] == "ok" for f in frames) for frames in (first, got["frames"])]
+    assert n_ok[1] == n_ok[0] > 0
 
 
 def views_points() -> np.ndarray:
@@ -221,3 +306,83 @@ def test_doosan_without_its_intrinsics_file_then_detect_takes_ours(tmp_path):
     fs = cv2.FileStorage(str(out), cv2.FILE_STORAGE_READ)
     np.testing.assert_array_equal(cams[0]["K"], fs.getNode("camera_matrix").mat())
     fs.release()
+
+
+def test_visp_real_images_agree_with_the_published_camera_xml(tmp_path):
+    """8 real 640x480 chessboard images; ViSP's camera.xml (no distortion) is the reference (PROVENANCE.md).
+
+    camera.xml states no accuracy, and its values are float32 (px = 605.146728515625): a RealSense
+    factory calibration, not one fitted to these 8 images. Fitted in camera.xml's own model (no
+    distortion: --fix k1 k2 k3 p1), ours is 1.5-1.9 % shorter in focal length and 4.3 / 2.6 px off in
+    cx / cy, 4 sigma of our 8-view estimate. The tolerance that can be justified is the image
+    evidence: with the board poses re-fitted, the published intrinsics reproject the same corners
+    at an RMS within 5 % of ours (measured 0.615 against 0.593 px, +3.6 %: at the 0.43 px corner
+    noise the corners barely prefer ours), and within 2.5 % in focal length and principal point
+    of the image size, which a user would call the same camera.
+    """
+    import cv2
+
+    from handeye_cli.io.readers.visp import camera_from_visp_xml
+    from tests.real_data import require
+
+    folder = require("visp-eye-in-hand-2022")
+    board = tmp_path / "board.yaml"  # 9x6 inner corners, 26.2 mm (PROVENANCE.md)
+    board.write_text("type: chessboard\nsquares_x: 10\nsquares_y: 7\nsquare_mm: 26.2\n")
+    out = tmp_path / "camera.yaml"
+    det = tmp_path / "det.yaml"
+    detect = ["detect", str(folder), "--board", str(board), "-o", str(det), "-j", "1"]
+    res = run_cli([*detect, "--configuration", "eye_in_hand"])
+    assert res.exit_code == 0, res.stderr
+    args = ["intrinsics", str(det), "-o", str(out), "--keep-outliers"]
+    res = run_cli([*args, "--fix", "k1", "--fix", "k2", "--fix", "k3", "--fix", "p1"])
+    assert res.exit_code == 0, res.stderr
+    assert "8 views" in res.stderr
+    ours = read_intrinsics(out, "cam0", lambda c: (640, 480)).cameras["cam0"]
+    ref = camera_from_visp_xml("cam0", folder / "camera.xml")
+    assert not np.any(ours.dist) and (ref.width_px, ref.height_px) == (640, 480)
+    f, f_ref = ours.K[[0, 1], [0, 1]], ref.K[[0, 1], [0, 1]]
+    c, c_ref = ours.K[[0, 1], [2, 2]], ref.K[[0, 1], [2, 2]]
+    assert np.all(np.abs(f / f_ref - 1) < 0.025), (f, f_ref)  # measured 1.5 %, 1.9 %
+    assert np.all(np.abs(c - c_ref) < 0.025 * np.array([640, 480])), (c, c_ref)  # measured 4.3, 2.6 px
+    # the image evidence: the same corners, poses fitted, through either camera
+    frames = [fr for fr in yaml_codec.load(det.read_bytes(), "det")["frames"] if fr["status"] == "ok"]
+    from handeye_cli.core.board import BoardSpec
+
+    obj = BoardSpec.from_dict(yaml_codec.load(board.read_bytes(), "board")).object_points()
+    O = [obj[fr["point_ids"]].astype(np.float32) for fr in frames]
+    Im = [np.asarray(fr["corners_px"], dtype=np.float32) for fr in frames]
+    fixed = (
+        cv2.CALIB_USE_INTRINSIC_GUESS
+        | cv2.CALIB_FIX_PRINCIPAL_POINT
+        | cv2.CALIB_FIX_FOCAL_LENGTH
+        | cv2.CALIB_FIX_K1
+        | cv2.CALIB_FIX_K2
+        | cv2.CALIB_FIX_K3
+        | cv2.CALIB_ZERO_TANGENT_DIST
+    )
+    rms = [
+        cv2.calibrateCamera(O, Im, (640, 480), cam.K.copy(), np.zeros(5), flags=fixed)[0]
+        for cam in (ours, ref)
+    ]
+    fs = cv2.FileStorage(str(out), cv2.FILE_STORAGE_READ)
+    assert rms[0] == pytest.approx(fs.getNode("rms_px").real(), rel=1e-3)
+    fs.release()
+    assert rms[0] <= rms[1] < 1.05 * rms[0], rms
+
+
+def test_opencv_file_with_12_coefficients_and_no_model_is_thin_prism(tmp_path):
+    import cv2
+
+    _, res = _entry("thin_prism")
+    path = (
+        tmp_path / "calib.yaml"
+    )  # as a bare cv2.calibrateCamera(..., CALIB_THIN_PRISM_MODEL) script writes it
+    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+    fs.write("image_width", W)
+    fs.write("image_height", H)
+    fs.write("camera_matrix", res.K)
+    fs.write("distortion_coefficients", res.dist.reshape(1, -1))
+    fs.release()
+    cam = read_intrinsics(path, "cam0", lambda c: (W, H)).cameras["cam0"]
+    assert cam.distortion_model == "thin_prism"
+    np.testing.assert_array_equal(cam.dist, res.dist)

@@ -8,24 +8,17 @@ and integers exactly) and images by decoded pixels.
 
 from __future__ import annotations
 
-import base64
-import io
-import json
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
-import yaml
 
 from tests.cli.conftest import run_cli
+from tests.compare import assert_same_file, assert_same_pixels, assert_same_values
 
 SAMPLE = Path(__file__).resolve().parents[2] / "sample_data"
 SESSIONS = {"e2h_parallel4": "session.mcap", "eih_arm6_stereo": "session"}
-# Floats that went through other BLAS/SIMD paths: last-digit differences (3e-16 seen) and the
-# rounding to the printed digits that follows; far below anything a calibration can see.
-RTOL, ATOL = 1e-9, 1e-12
-IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
 
 
 def _files(root: Path) -> dict[str, bytes]:
@@ -39,70 +32,6 @@ def _simulate(session: str, out_dir: Path) -> dict[str, bytes]:
     result = run_cli([*args, "-o", str(out_dir / SESSIONS[session])])
     assert result.exit_code == 0, result.stderr
     return _files(out_dir)
-
-
-def _pixels(data: bytes) -> np.ndarray:
-    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
-    assert img is not None, "not a decodable image"
-    return img
-
-
-def assert_same_pixels(a: bytes, b: bytes, where: str) -> None:
-    """Decoded pixels equal: a float rounding on another CPU may flip a pixel by one grey level."""
-    pa, pb = _pixels(a), _pixels(b)
-    assert pa.shape == pb.shape and pa.dtype == pb.dtype, where
-    diff = np.abs(pa.astype(np.int64) - pb.astype(np.int64))
-    assert diff.max() <= 2 and np.count_nonzero(diff) <= 1e-4 * diff.size, (
-        f"{where}: {np.count_nonzero(diff)} pixels differ, by up to {diff.max()}"
-    )
-
-
-def assert_same_values(a, b, where: str) -> None:
-    """Parsed documents equal: floats to RTOL/ATOL, everything else exactly; images by pixels."""
-    if isinstance(a, dict):
-        assert isinstance(b, dict) and sorted(a) == sorted(b), f"{where}: keys {sorted(a)} vs {sorted(b)}"
-        for key in a:
-            if key == "data" and isinstance(a[key], str) and a.get("format") in ("jpeg", "png"):
-                assert_same_pixels(base64.b64decode(a[key]), base64.b64decode(b[key]), f"{where}.data")
-            else:
-                assert_same_values(a[key], b[key], f"{where}.{key}")
-    elif isinstance(a, list):
-        assert isinstance(b, list) and len(a) == len(b), f"{where}: lengths differ"
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            assert_same_values(x, y, f"{where}[{i}]")
-    elif isinstance(a, float) or isinstance(b, float):
-        assert isinstance(a, int | float) and isinstance(b, int | float), f"{where}: {a!r} vs {b!r}"
-        assert np.isclose(a, b, rtol=RTOL, atol=ATOL), f"{where}: {a!r} vs {b!r}"
-    else:
-        assert a == b, f"{where}: {a!r} vs {b!r}"
-
-
-def _mcap_messages(data: bytes) -> list[dict]:
-    from mcap.reader import make_reader
-
-    reader = make_reader(io.BytesIO(data))
-    out = []
-    for schema, channel, message in reader.iter_messages(log_time_order=True):
-        out.append(
-            {
-                "topic": channel.topic,
-                "schema": schema.name if schema else None,
-                "log_time": message.log_time,
-                "payload": json.loads(message.data),
-            }
-        )
-    return out
-
-
-def assert_same_file(name: str, a: bytes, b: bytes) -> None:
-    if name.endswith(IMAGE_SUFFIXES):
-        assert_same_pixels(a, b, name)
-    elif name.endswith(".mcap"):
-        assert_same_values(_mcap_messages(a), _mcap_messages(b), name)
-    elif name.endswith((".yaml", ".yml")):
-        assert_same_values(yaml.safe_load(a), yaml.safe_load(b), name)
-    else:
-        assert a == b, f"{name} differs"
 
 
 @pytest.mark.parametrize("session", sorted(SESSIONS))

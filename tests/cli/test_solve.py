@@ -142,7 +142,8 @@ def test_pose_pair_yaml_and_csv_give_the_pose_sets_answer(tmp_path):
     inputs[csv] = ["--configuration", "eye_in_hand"]
     for path, extra in inputs.items():
         out = tmp_path / f"{path.stem}_calib.yaml"
-        result = run_cli(["solve", str(path), "-o", str(out), "-q", *extra])
+        # the linear solve alone: the pose-pair default refines, the pose set's on its corners
+        result = run_cli(["solve", str(path), "-o", str(out), "-q", "--no-refine", *extra])
         assert result.exit_code == 0, result.stderr
         X = pose_from_dict(read_artefact(out, "calibration")["flange_T_cam"], "X")
         np.testing.assert_allclose(X, X_ref, atol=1e-12)

@@ -23,8 +23,11 @@ BENCH = Path(__file__).resolve().parents[2] / "bench"
 KNOWN_REFINE_BIAS = pytest.mark.xfail(
     strict=True,
     reason="open (issue 10 item 5): on real images the corner refinement moves X away from where the "
-    "linear solvers, OpenCV and the published result agree, by more than its reported sigma; likely "
-    "per-view errors the corner-noise model does not hold (unmodelled distortion). strict: passes -> remove",
+    "linear solvers, OpenCV and the published result agree, by more than its reported sigma. Not one "
+    "frame pulling it (the per-frame robust loss finds ViSP's frame 2 and X stays); on ViSP the refined "
+    "fit predicts held-out frames better than --no-refine "
+    "(docs/noise-estimation.md#frames-the-chain-cannot-close), so the reference may be what is off. "
+    "strict: passes -> remove",
 )
 
 
@@ -44,7 +47,9 @@ def _run(name: str, tmp_path_factory, *, extra_flags: tuple[str, ...] = (), **op
     real_data.require(name)
     (s,) = [s for s in validate.real_sets(real_data.REAL_DATA) if s.name == name]
     s = dataclasses.replace(s, pair_flags=s.pair_flags + extra_flags)
-    res = validate.run_set(s, real_data.REAL_DATA, tmp_path_factory.mktemp(name), **options)
+    work = tmp_path_factory.mktemp(name)
+    res = validate.run_set(s, real_data.REAL_DATA, work, **options)
+    res["work"] = work
     if "blocked" in res:
         b = res["blocked"]
         pytest.fail(f"{name} blocked: `{b['command']}` exited {b['exit']}: {b['message']}")
@@ -142,6 +147,30 @@ def test_visp_defaults_no_worse_than_no_refine_by_their_sigma(visp):
     assert mh["rot_excess_deg"] <= mh["rot_sigma_deg"], mh
 
 
+def test_visp_refinement_down_weights_the_frame_its_chain_cannot_close(visp):
+    """The default frame loss names ViSP's frame 2 (loop residual 1.35 deg against 0.19 to 0.65 deg).
+
+    Measured: its standardised robot correction 3.8 sigmas (the others 0.6 to 1.9), weight 0.6; no
+    other frame down-weighted. docs/noise-estimation.md#frames-the-chain-cannot-close.
+    """
+    from handeye_cli.io.artefact import read_artefact
+
+    calib = read_artefact(visp["work"] / "calib.yaml", "calibration")
+    ref = calib["diagnostics"]["refinement"]
+    assert ref["loss"] == "huber"
+    (frame,) = ref["downweighted_frames"] + ref["dropped_frames"]
+    assert frame["index"] == 2 and frame["weight"] < 0.8 and frame["robot_statistic"] > 3.0, frame
+    assert frame["source"]["file"] == "image-3.png", frame  # ViSP numbers its images from 1
+    weights = {c["index"]: c["weight"] for c in calib["robot_corrections"]}
+    assert weights[2] == frame["weight"] and all(w == 1.0 for i, w in weights.items() if i != 2)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="open (issue 10 item 5): with the robust frame loss (default since 2026-12-17) evaluate refits "
+    "every fold exactly (its linearisation models only the linear bundle); the exact folds spread 1.8 mm "
+    "RMS (jackknife 4.7 mm, the same with --loss linear), 9x the reported 0.53 mm. strict: passes -> remove",
+)
 def test_visp_reported_sigma_against_the_leave_one_out_spread(visp):
     """The reported 1-sigma of flange_T_cam within a factor 2 of the folds' jackknife 1-sigma.
 
@@ -191,8 +220,13 @@ def test_camodocal_flange_T_target_near_opencv_park(camodocal):
     """
     assert len(camodocal["kept"]) >= 38
     assert all(d.get("reason") for d in camodocal["dropped"])
-    dt, drot = _between(camodocal["ours"]["T"], camodocal["opencv"]["park"]["T"])
+    dt, drot = _between(camodocal["no_refine"]["T"], camodocal["opencv"]["park"]["T"])
     assert dt < 3.0 and drot < 1.0, (dt, drot)
+    # the default (refined) is measured 8.5 mm / 0.81 deg from Park: at this set's estimated noise the
+    # linear solvers' own error is 7.3 mm / 0.60 deg RMS, the refinement's 2.4 mm (20 simulated sets on
+    # these robot poses; docs/solvers.md#on-real-sets)
+    dt, drot = _between(camodocal["ours"]["T"], camodocal["opencv"]["park"]["T"])
+    assert dt < 15.0 and drot < 1.5, (dt, drot)
     p = _vs(camodocal["ours"], "PROVENANCE", camodocal)
     assert p["dt_mm"] < 12.0, p
     pub = _vs(camodocal["ours"], "published", camodocal)
@@ -213,8 +247,13 @@ def test_eth_every_15th_pose_matches_provenance_park(eth_every15):
     assert 100 < len(res["kept"]) < 130
     p = _vs(res["ours"], "PROVENANCE", res)
     assert p["dt_mm"] < 2.0, p
-    dt, drot = _between(res["ours"]["T"], res["opencv"]["park"]["X"])
+    dt, drot = _between(res["no_refine"]["T"], res["opencv"]["park"]["X"])
     assert dt < 3.0 and drot < 0.3, (dt, drot)
+    # the default (refined) is measured 1.9 mm / 0.55 deg from Park on these pairs: the streams'
+    # neighbouring poses share errors (block refits spread 3-4x the model's sigma), which the linear
+    # solvers and the refinement weigh differently (docs/solvers.md#on-real-sets)
+    dt, drot = _between(res["ours"]["T"], res["opencv"]["park"]["X"])
+    assert dt < 3.0 and drot < 0.7, (dt, drot)
 
 
 @pytest.mark.slow

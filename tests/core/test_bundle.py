@@ -247,10 +247,10 @@ def test_robot_correction_moves_by_the_posterior_gain():
     corners tell beyond the robot's 0.2 mm prior. Measured, eye-to-hand 4-DOF
     seed 0: -1.7915 mm (x), -2.3419 mm (y), -0.7962 mm (z) against the
     predicted -1.7920, -2.3420, -0.7969. Only a robust loss recovers the
-    whole 3 mm (next test).
+    whole 3 mm (next test). ``loss="linear"``: the default frame loss would drop the pose.
     """
     rec = record("eye_to_hand_4dof", 0)
-    clean = rec.bundle()
+    clean = rec.bundle(loss="linear")
     for axis in range(3):
         P = rec.base_T_flange.copy()
         P[5, axis, 3] += 3e-3
@@ -261,6 +261,7 @@ def test_robot_correction_moves_by_the_posterior_gain():
             rec.scenario.board.object_points(),
             rec.scenario.configuration,
             constraint=rec.constraint,
+            loss="linear",
             **SIGMAS,
         )
         moved = r.robot_correction_mm[5, axis] - clean.robot_correction_mm[5, axis]
@@ -269,14 +270,15 @@ def test_robot_correction_moves_by_the_posterior_gain():
 
 
 def test_robust_loss_recovers_a_3mm_pose_error():
-    """Cauchy loss: the 15-sigma pose error is taken as an outlier of the robot prior and corrected.
+    """Cauchy loss on every residual row: the 15-sigma pose error is taken as an outlier of the robot
+    prior and corrected (the frame loss held off, ``loss="linear"``).
 
     Measured, eye-to-hand 4-DOF seeds 0 and 1: corrections of -3.04, -2.91,
     -2.23 mm and -2.72, -2.86, -2.31 mm for 3 mm along base x, y, z.
     """
     for seed in (0, 1):
         rec = record("eye_to_hand_4dof", seed)
-        clean = rec.bundle()
+        clean = rec.bundle(loss="linear")
         for axis in range(3):
             P = rec.base_T_flange.copy()
             P[5, axis, 3] += 3e-3
@@ -287,7 +289,8 @@ def test_robust_loss_recovers_a_3mm_pose_error():
                 rec.scenario.board.object_points(),
                 rec.scenario.configuration,
                 constraint=rec.constraint,
-                loss="cauchy",
+                loss="linear",
+                residual_loss="cauchy",
                 **SIGMAS,
             )
             moved = r.robot_correction_mm[5] - clean.robot_correction_mm[5]
@@ -298,8 +301,9 @@ def test_robust_loss_recovers_a_3mm_pose_error():
 def test_robust_loss_reduces_an_outlier_frames_influence():
     """Pose 5 reported 12 mm and 0.9 deg off; influence = point-error shift of X against the clean run.
 
-    Measured, eye-in-hand 6-DOF seed 0: 3.39 mm (linear), 0.80 (soft_l1),
-    0.78 (huber), 0.14 (cauchy).
+    ``residual_loss`` on every row, the frame loss held off. Measured, eye-in-hand 6-DOF seed 0:
+    3.39 mm (linear), 0.80 (soft_l1), 0.78 (huber), 0.14 (cauchy). The default frame loss:
+    tests/core/test_bundle_frames.py.
     """
     rec = record("eye_in_hand_6dof", 0)
     P = rec.base_T_flange.copy()
@@ -307,9 +311,10 @@ def test_robust_loss_reduces_an_outlier_frames_influence():
     sc = rec.scenario
     influence = {}
     for loss in ("linear", "soft_l1", "huber", "cauchy"):
-        clean = rec.bundle(loss=loss)
+        losses = {"loss": "linear", "residual_loss": loss}
+        clean = rec.bundle(**losses)
         hit = bundle_adjust(
-            P, rec.observations, sc.cameras, sc.board.object_points(), sc.configuration, loss=loss, **SIGMAS
+            P, rec.observations, sc.cameras, sc.board.object_points(), sc.configuration, **losses, **SIGMAS
         )
         influence[loss] = point_error_mm(hit.X, clean.X, rec.cam_T_target)
     assert influence["linear"] > 2.0
@@ -339,6 +344,8 @@ def test_malformed_inputs_are_refused_with_a_message():
         bundle_adjust(rec.base_T_flange, bad, *args, **SIGMAS)
     with pytest.raises(InputError, match="loss"):
         bundle_adjust(rec.base_T_flange, rec.observations, *args, loss="tukey", **SIGMAS)
+    with pytest.raises(InputError, match="residual_loss"):
+        bundle_adjust(rec.base_T_flange, rec.observations, *args, residual_loss="tukey", **SIGMAS)
     with pytest.raises(InputError, match="robot_sigma_mm"):
         bundle_adjust(rec.base_T_flange, rec.observations, *args, **{**SIGMAS, "robot_sigma_mm": 0.0})
     rig = record("eye_in_hand_6dof", 1, errors=NOISE_FREE, cameras=CAMERAS[:2])

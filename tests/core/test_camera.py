@@ -13,6 +13,8 @@ K = np.array([[900.0, 0.0, 640.3], [0.0, 905.0, 480.7], [0.0, 0.0, 1.0]])
 DISTORTIONS = {
     "plumb_bob": [-0.28, 0.09, 1e-3, -5e-4, -0.015],
     "rational_polynomial": [0.4, -0.1, 1e-3, -5e-4, 0.02, 0.7, -0.05, 0.03],
+    # OpenCV's 12-coefficient form: the rational model then s1 s2 s3 s4
+    "thin_prism": [0.4, -0.1, 1e-3, -5e-4, 0.02, 0.7, -0.05, 0.03, 2e-3, -1e-3, 1.5e-3, 5e-4],
     "equidistant": [-0.02, 0.01, -0.003, 5e-4],
     "none": [],
 }
@@ -42,7 +44,7 @@ def points_in_view(rng: np.random.Generator, n: int = 500) -> np.ndarray:
     return np.column_stack([rng.uniform(-0.7, 0.7, n) * z, rng.uniform(-0.5, 0.5, n) * z, z])
 
 
-@pytest.mark.parametrize("model", ["plumb_bob", "rational_polynomial", "none"])
+@pytest.mark.parametrize("model", ["plumb_bob", "rational_polynomial", "thin_prism", "none"])
 def test_project_matches_cv2_project_points(model: str, rng: np.random.Generator) -> None:
     cam = make_camera(model)
     points = points_in_view(rng)
@@ -79,11 +81,37 @@ def test_pixel_rays_round_trip_over_whole_image(model: str) -> None:
     assert np.max(np.abs(back - np.column_stack([u.ravel(), v.ravel()]))) < 1e-6
 
 
-def test_pixel_rays_match_the_projected_points(rng: np.random.Generator) -> None:
-    cam = make_camera("rational_polynomial")
+@pytest.mark.parametrize("model", ["rational_polynomial", "thin_prism"])
+def test_pixel_rays_match_the_projected_points(model: str, rng: np.random.Generator) -> None:
+    cam = make_camera(model)
     points = points_in_view(rng, 200)
     rays = cam.pixel_rays(*cam.project(points).T)
     np.testing.assert_allclose(rays[:, :2], points[:, :2] / points[:, 2:], atol=1e-10)
+
+
+def test_thin_prism_terms_shift_as_opencv_says(rng: np.random.Generator) -> None:
+    # s1 r2 + s2 r2^2 moves x only and s3 r2 + s4 r2^2 moves y only: the difference to the same
+    # camera without them is exactly that (a check independent of OpenCV)
+    points = points_in_view(rng, 100)
+    with_prism = make_camera("thin_prism")
+    without = make_camera("thin_prism", DISTORTIONS["rational_polynomial"] + [0.0] * 4)
+    x, y = points[:, 0] / points[:, 2], points[:, 1] / points[:, 2]
+    r2 = x * x + y * y
+    s1, s2, s3, s4 = DISTORTIONS["thin_prism"][8:]
+    shift = np.column_stack([K[0, 0] * (s1 * r2 + s2 * r2**2), K[1, 1] * (s3 * r2 + s4 * r2**2)])
+    np.testing.assert_allclose(with_prism.project(points) - without.project(points), shift, atol=1e-9)
+    np.testing.assert_allclose(
+        without.project(points), make_camera("rational_polynomial").project(points), rtol=0, atol=1e-12
+    )
+
+
+def test_thin_prism_rays_agree_with_cv2_undistort_points(rng: np.random.Generator) -> None:
+    cam = make_camera("thin_prism")
+    uv = cam.project(points_in_view(rng, 200))
+    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 200, 1e-15)
+    theirs = cv2.undistortPoints(uv.reshape(-1, 1, 2), K, cam.dist, criteria=criteria).reshape(-1, 2)
+    # OpenCV's fixed-point iteration stops at its own tolerance; ours is Newton to 1e-14
+    np.testing.assert_allclose(cam.pixel_rays(*uv.T)[:, :2], theirs, atol=1e-9)
 
 
 def test_pixel_rays_are_nan_where_the_distortion_folds_back() -> None:
@@ -129,6 +157,7 @@ def test_arrays_are_frozen_copies() -> None:
         ({"dist": np.zeros(6)}, "'plumb_bob' takes 4 or 5 coefficients, got 6"),
         ({"distortion_model": "equidistant", "dist": np.zeros(5)}, "takes 4 coefficients, got 5"),
         ({"distortion_model": "rational_polynomial"}, "takes 8 coefficients, got 5"),
+        ({"distortion_model": "thin_prism", "dist": np.zeros(8)}, "takes 12 coefficients, got 8"),
         ({"K": np.array([[900.0, 1.0, 640.0], [0.0, 900.0, 480.0], [0.0, 0.0, 1.0]])}, "no skew"),
         ({"K": np.eye(4)}, "expected a finite 3x3 matrix"),
         ({"K": np.diag([-900.0, 900.0, 1.0])}, "focal lengths must be positive"),

@@ -11,20 +11,12 @@ import yaml
 
 from handeye_cli.core import detect
 from handeye_cli.core.board import BoardSpec
-from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.render import render_view
 from handeye_cli.core.se3 import Rx, Ry, Rz, apply_T, make_T
 from handeye_cli.io.artefact import read_artefact
+from tests.cameras import PINHOLE as CAMERA
 from tests.cli.conftest import run_cli
 
-CAMERA = CameraModel(
-    camera_id="cam0",
-    width_px=640,
-    height_px=480,
-    K=np.array([[600.0, 0.0, 321.3], [0.0, 601.0, 238.7], [0.0, 0.0, 1.0]]),
-    dist=np.array([-0.1, 0.05, 1e-4, -2e-4, 0.0]),
-    distortion_model="plumb_bob",
-)
 BOARD = BoardSpec(type="chessboard", squares_x=8, squares_y=7, square_mm=25)
 TILT = Rz(0.4) @ Rx(0.45) @ Ry(-0.3)
 

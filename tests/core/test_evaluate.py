@@ -141,7 +141,8 @@ def test_folds_partition_the_poses_and_refuse_too_few_to_solve(rng):
 
 
 @pytest.mark.parametrize(
-    ("spec", "expected"), [("loo", ("loo", None)), ("kfold:5", ("kfold", 5)), ("None", ("none", None))]
+    ("spec", "expected"),
+    [("loo", ("loo", None)), ("kfold:5", ("kfold", 5)), ("None", ("none", None)), ("Auto", ("auto", None))],
 )
 def test_parse_cv(spec, expected):
     assert ev.parse_cv(spec) == expected
@@ -149,7 +150,7 @@ def test_parse_cv(spec, expected):
 
 @pytest.mark.parametrize("spec", ["kfold", "kfold:1", "kfold:x", "lolo"])
 def test_parse_cv_refuses_other_spellings(spec):
-    with pytest.raises(InputError, match="expected loo, kfold:K"):
+    with pytest.raises(InputError, match="expected auto, loo, kfold:K"):
         ev.parse_cv(spec)
 
 

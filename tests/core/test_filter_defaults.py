@@ -156,27 +156,9 @@ def test_ransac_keeps_a_good_frame_its_own_fit_would_pull_in():
 
 
 def _visp_camera_poses(folder) -> tuple[np.ndarray, np.ndarray]:
-    """Board poses and RMS reprojection errors of ViSP's 8 images from our detector (as in test_real_data.py)."""
-    import cv2
-
-    from handeye_cli.core.board import BoardSpec
-    from handeye_cli.core.camera import CameraModel
-    from handeye_cli.core.detect import detect_board, normalise_image
-
-    K = np.array(
-        [[605.146728515625, 0, 325.53253173828125], [0, 604.79150390625, 244.95083618164062], [0, 0, 1]]
-    )
-    camera = CameraModel(camera_id="cam0", width_px=640, height_px=480, K=K, dist=np.zeros(0),
-                         distortion_model="none")  # fmt: skip
-    board = BoardSpec(type="chessboard", squares_x=10, squares_y=7, square_mm=26.2, margin_mm=5.0)
-    out, rms = [], []
-    for i in range(1, 9):
-        image = normalise_image(cv2.imread(str(folder / f"image-{i}.png"), cv2.IMREAD_UNCHANGED))
-        det = detect_board(image, board, camera)
-        assert det.ok, (i, det.reason)
-        out.append(det.cam_T_target)
-        rms.append(det.reproj_rms_px)
-    return np.stack(out), np.array(rms)
+    """Board poses and RMS reprojection errors of ViSP's 8 images from our detector."""
+    detections = real_data.visp_board_detections(folder)
+    return np.stack([d.cam_T_target for d in detections]), np.array([d.reproj_rms_px for d in detections])
 
 
 # --- bounded pairs for large sets (issue 12) ----------------------------------------------------

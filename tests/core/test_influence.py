@@ -139,3 +139,73 @@ def test_robot_correction_layout_matches_the_refinements():
     np.testing.assert_allclose(
         inf.robot_sigma(0.2, 0.02, 4), [2e-4, 2e-4, 2e-4, np.radians(0.02)], rtol=1e-15
     )
+
+
+def _pair_blocks(P, C, configuration, X, Y, dof, loss="linear"):
+    """The blocks of the pose-pair refinement from its own analytic Jacobian (what `evaluate` uses)."""
+    from handeye_cli.core.solve.refine import F_SCALE, linearise, robust_weights
+
+    constraint = VerticalConstraint(target_height_m=HEIGHT["height_m"], sigma_m=HEIGHT["sigma_m"])
+    constraint, source = (constraint, "target_height_m") if dof == 4 else (None, None)
+    lin = linearise(P, se3.invert_T(C), configuration, X, Y, dof, constraint, source)
+    cam = np.diag(np.repeat([np.radians(CAM_DEG), CAM_MM / 1e3], 3) ** 2)
+    robot = np.diag(inf.robot_sigma(ROBOT_MM, ROBOT_DEG, dof) ** 2)
+    S = inf.pair_covariance(lin.J_P, np.broadcast_to(cam, (len(P), 6, 6)), robot)
+    w, _ = robust_weights(inf.whitened(lin.e, S), loss, F_SCALE)
+    return inf.pair_blocks(lin.e, lin.J, S, w, lin.height, lin.height_grad)
+
+
+def test_pair_blocks_of_noise_free_poses_at_the_truth_give_zero_steps():
+    rng = np.random.default_rng(3)
+    X, Y, P, C = _scene(rng, EIH, 8, noise=0.0)
+    blocks = _pair_blocks(P, C, EIH, X, Y, 6)
+    steps, ok = inf.subset_steps(blocks, ~np.eye(8, dtype=bool))
+    assert ok.all() and np.abs(steps).max() < 1e-9
+
+
+@pytest.mark.parametrize(("configuration", "dof"), [(EIH, 6), (E2H, 6), (E2H, 4)])
+def test_pair_blocks_leave_one_out_matches_the_refinement_re_run(configuration, dof):
+    rng = np.random.default_rng(7)
+    n = 10
+    X_true, Y_true, P, C = _scene(rng, configuration, n, noise=1.0, dof=dof)
+    full = _refine(P, C, configuration, X_true, Y_true, dof)
+    blocks = _pair_blocks(P, C, configuration, full.X, full.Y, dof)
+    # at the refinement's optimum the gradient over all poses vanishes: the blocks are its model
+    assert inf.step_size_sigma(blocks, inf.subset_steps(blocks, np.ones((1, n), bool))[0][0]) < 1e-3
+    train = ~np.eye(n, dtype=bool)
+    steps, ok = inf.subset_steps(blocks, train)
+    assert ok.all()
+    moved, errors = [], []
+    for i in range(4):
+        exact = _refine(P[train[i]], C[train[i]], configuration, full.X, full.Y, dof)
+        X_lin, Y_lin = inf.apply_step(full.X, full.Y, steps[i])
+        moved.append(_distance(exact.X, full.X))
+        errors.append(max(_distance(X_lin, exact.X), _distance(Y_lin, exact.Y)))
+    moved, errors = np.array(moved), np.array(errors)
+    assert moved[:, 0].max() > 1e-3 and moved[:, 1].max() > 1e-2
+    # one Gauss-Newton step of the profile likelihood: within 0.5 % of the fold's move of the re-run
+    # (measured: at most 0.08 %, each fold's own move)
+    assert (errors[:, 0] <= 0.005 * moved[:, 0].max()).all(), (errors, moved)
+    assert (errors[:, 1] <= 0.005 * moved[:, 1].max()).all(), (errors, moved)
+
+
+def test_a_pose_weighted_out_of_its_robot_prior_says_nothing_of_theta():
+    """pose_blocks' weights (the corner bundle's robust weight per frame, held in the cross-validation):
+    weight 1 is the unweighted block; 0 frees the pose's robot correction, which then absorbs its
+    residual, so its information vanishes; in between, information only shrinks."""
+    rng = np.random.default_rng(5)
+    X, Y, P, C = _scene(rng, EIH, 8, noise=1.0)
+    fn, rows = inf.pose_pair_residuals(C, EIH, CAM_DEG, CAM_MM)
+    sigma = inf.robot_sigma(ROBOT_MM, ROBOT_DEG, 6)
+    plain = inf.pose_blocks(fn, rows, X, Y, P, sigma, dof=6)
+    w = np.ones(8)
+    np.testing.assert_allclose(
+        inf.pose_blocks(fn, rows, X, Y, P, sigma, dof=6, weights=w).information, plain.information, rtol=1e-12
+    )
+    w[2], w[5] = 0.0, 0.5
+    weighted = inf.pose_blocks(fn, rows, X, Y, P, sigma, dof=6, weights=w).information
+    scale = np.abs(plain.information[2]).max()
+    assert np.abs(weighted[2]).max() < 1e-6 * scale
+    np.testing.assert_allclose(weighted[[0, 1, 3, 4, 6, 7]], plain.information[[0, 1, 3, 4, 6, 7]], rtol=1e-9)
+    shrunk = np.linalg.eigvalsh(plain.information[5] - weighted[5])
+    assert shrunk.min() > -1e-6 * scale and shrunk.max() > 1e-3 * scale  # finite-difference Jacobians

@@ -1,11 +1,13 @@
 """Camera intrinsics (core/intrinsics.py): OpenCV as oracle, NEES of the reported sigma, rig, coverage.
 
 Views are board corners projected in pure numpy through ``CameraModel`` (thin prism through
-``cv2.projectPoints``, which ``CameraModel`` does not model) with Gaussian corner noise; the
+``cv2.projectPoints``, independent of our code) with Gaussian corner noise; the
 board poses cover the image with tilts up to 50 deg.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 import pytest
@@ -13,6 +15,7 @@ import pytest
 from handeye_cli.core import se3
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.intrinsics import IntrinsicsOptions, View, calibrate, nees, opencv_calibrate
+from handeye_cli.errors import InputError
 
 W, H = 960, 720
 K_TRUE = np.array([[800.0, 0.0, 482.5], [0.0, 795.0, 357.0], [0.0, 0.0, 1.0]])
@@ -162,19 +165,7 @@ def test_projection_nees_plumb_bob_agrees_with_parameter_nees():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "model",
-    [
-        "rational_polynomial",
-        pytest.param(
-            "thin_prism",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="thin_prism's sigma is optimistic: median projection NEES/dof 2.4 over 20 seeds",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("model", ["rational_polynomial"])
 def test_projection_nees_over_parametrised_models_20_seeds(model):
     # k1..k6 sit on a near-flat ridge (numerator and denominator trade off: sigma(k1) 0.08, errors of 4
     # over seeds), so the parameter NEES is meaningless; the projection's is what must hold. Its
@@ -182,6 +173,138 @@ def test_projection_nees_over_parametrised_models_20_seeds(model):
     # asserted, the mean is reported (docs/intrinsics.md).
     values = _projection_nees(model, range(200, 220))
     assert 0.5 <= float(np.median(values)) <= 2.0
+
+
+def test_thin_prism_error_is_mostly_a_tilt_of_the_camera_frame():
+    # Why thin_prism's sigma is optimistic (docs/intrinsics.md): rotating the camera frame by a about y
+    # moves x by a + a x^2 and y by a x y to second order, which cx, p2 = a / 2 and s1 = -a / 2 absorb
+    # exactly; only third-order terms hold the frame. The estimate's frame wanders by degrees: the
+    # central field lands tens of px off, and a rotation of the rays takes all but a fraction of a px.
+    from scipy.optimize import least_squares
+
+    from handeye_cli.core.intrinsics import project
+
+    views, truth = synth_views("thin_prism", 204)
+    opts = IntrinsicsOptions(model="thin_prism", drop_outliers=False, sigma_method="linearised")
+    res = calibrate(views, W, H, opts)
+    rays, zero = central_rays("thin_prism"), np.zeros(3)
+    K_t = np.array([[truth[0], 0, truth[2]], [0, truth[1], truth[3]], [0, 0, 1.0]])
+    uv_true = project("thin_prism", K_t, truth[4:], zero, zero, rays)[0]
+
+    def error(w):
+        return (project("thin_prism", res.K, res.dist, w, zero, rays)[0] - uv_true).ravel()
+
+    fit = least_squares(error, zero, method="lm")
+    before, after = np.abs(error(zero)).max(), np.abs(fit.fun).max()
+    assert before > 40.0 and after < 1.0, (before, after)  # measured 61.9 px, 0.65 px
+    assert np.rad2deg(np.linalg.norm(fit.x)) > 2.0  # measured 4.0 deg
+    # and the principal point is off by far more than its linearised sigma
+    assert abs(res.K[0, 2] - truth[2]) > 5 * res.sigma["cx"]  # measured 55.8 px, sigma 3.4 px
+
+
+def test_larger_covariance_is_the_larger_in_every_direction():
+    from handeye_cli.core.intrinsics_resample import larger_covariance
+
+    rng = np.random.default_rng(0)
+    scale = np.array([100.0, 1.0, 1e-3, 1e-5, 0.0])  # parameters of very different units, one fixed
+    A0, C0 = rng.normal(size=(4, 4)), rng.normal(size=(4, 12))
+    A, C = np.zeros((5, 5)), np.zeros((5, 5))
+    A[:4, :4] = A0 @ A0.T
+    C[:4, :4] = C0 @ C0.T / 12
+    A, C = A * np.outer(scale, scale), C * np.outer(scale, scale)
+    R = larger_covariance(A, C)
+    s = np.where(scale > 0, scale, 1.0)
+    for other in (A, C):  # R - A and R - C are positive semi-definite, in scaled units
+        assert np.linalg.eigvalsh((R - other)[:4, :4] / np.outer(s, s)[:4, :4]).min() > -1e-9
+    assert np.all(R[4] == 0) and np.all(R[:, 4] == 0)
+    # where A is the larger in every direction, R is A; and R is neither A nor C here
+    np.testing.assert_allclose(larger_covariance(A, 0.5 * A), A, rtol=1e-9, atol=0)
+    assert not np.allclose(R, A) and not np.allclose(R, C)
+
+
+def test_jackknife_covariance_of_a_mean_is_its_standard_error():
+    # leave-one-out means: the jackknife covariance is exactly the sample covariance / n
+    from handeye_cli.core.intrinsics_resample import resampled_covariance
+
+    x = np.random.default_rng(1).normal(size=(20, 3)) * [1.0, 5.0, 0.01]
+    reps = (x.sum(axis=0) - x) / (len(x) - 1)
+    np.testing.assert_allclose(resampled_covariance(reps, "jackknife"), np.cov(x.T) / len(x), rtol=1e-12)
+
+
+def test_warm_started_refit_returns_the_full_solution():
+    # the resampled fits start at the full solution: on the same views they must stay there
+    from handeye_cli.core.intrinsics import _free_map
+    from handeye_cli.core.intrinsics_resample import refit
+
+    views, _ = synth_views("plumb_bob", 12)
+    opts = IntrinsicsOptions(drop_outliers=False)
+    res = calibrate(views, W, H, opts)
+    theta = refit(views, (W, H), opts, res.K, res.dist, _free_map(opts, res.K))
+    np.testing.assert_allclose(theta, res.params, rtol=1e-6, atol=1e-9)
+
+
+def test_plumb_bob_keeps_the_linearised_sigma():
+    views, _ = synth_views("plumb_bob", 13)
+    auto = calibrate(views, W, H, IntrinsicsOptions(drop_outliers=False))
+    lin = calibrate(views, W, H, IntrinsicsOptions(drop_outliers=False, sigma_method="linearised"))
+    assert auto.sigma_method == "linearised" and auto.cov_linearised is None
+    np.testing.assert_array_equal(auto.cov, lin.cov)
+
+
+def test_thin_prism_sigma_is_resampled_and_wider_along_the_tilt(monkeypatch):
+    # fast variant (12 bootstrap draws instead of 40); the 20-seed NEES is the slow test below
+    from handeye_cli.core import intrinsics_resample
+
+    monkeypatch.setattr(intrinsics_resample, "BOOTSTRAP_REPLICATES", 12)
+    views, truth = synth_views("thin_prism", 204)
+    res = calibrate(views, W, H, IntrinsicsOptions(model="thin_prism", drop_outliers=False))
+    assert res.sigma_method == "bootstrap"
+    lin = np.sqrt(np.diag(res.cov_linearised))
+    sig = np.array([res.sigma[n] for n in res.param_names])
+    assert np.all(sig >= lin * (1 - 1e-9))
+    assert sig[2] > 2.0 * lin[2] and sig[3] > 2.0 * lin[3], (sig[:4], lin[:4])  # cx, cy: the tilt
+    with pytest.raises(InputError):
+        IntrinsicsOptions(model="thin_prism", sigma_method="delta")
+
+
+@functools.cache
+def _thin_prism_nees_20_seeds() -> tuple[np.ndarray, np.ndarray]:
+    """Projection NEES/dof of thin_prism over seeds 200-219: with the reported (bootstrap) and the
+    linearised covariance, from the same fits (about 12 s CPU a seed)."""
+    import dataclasses
+
+    from handeye_cli.core.intrinsics import projection_nees
+
+    reported, linearised = [], []
+    for seed in range(200, 220):
+        views, truth = synth_views("thin_prism", seed)
+        res = calibrate(views, W, H, IntrinsicsOptions(model="thin_prism", drop_outliers=False))
+        assert res.sigma_method == "bootstrap"
+        for out, r in ((reported, res), (linearised, dataclasses.replace(res, cov=res.cov_linearised))):
+            e, dof = projection_nees(r, truth, central_rays("thin_prism"))
+            out.append(e / dof)
+    return np.array(reported), np.array(linearised)
+
+
+@pytest.mark.slow
+def test_thin_prism_bootstrap_sigma_is_less_optimistic_than_the_linearised_20_seeds():
+    reported, linearised = _thin_prism_nees_20_seeds()
+    # measured: median 1.57 against 2.41, mean 5.96 against 37.8 (docs/intrinsics.md)
+    assert np.median(reported) < 0.8 * np.median(linearised), (reported, linearised)
+    assert np.mean(reported) < 0.3 * np.mean(linearised)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="thin_prism's bootstrap sigma is still optimistic (median projection NEES/dof 1.57, mean 5.96 "
+    "over seeds 200-219; the linearised: 2.41 and 37.8): a few seeds' frames tilt further than resampling "
+    "the views shows (docs/intrinsics.md)",
+)
+def test_thin_prism_reported_sigma_nees_20_seeds():
+    # heavy-tailed like rational_polynomial's: the median is asserted against the 0.7-1.4 target
+    reported, _ = _thin_prism_nees_20_seeds()
+    assert 0.7 <= float(np.median(reported)) <= 1.4, reported
 
 
 def test_equidistant_recovers_a_fisheye():
@@ -257,37 +380,37 @@ CAM0_T_CAM1 = se3.make_T(
 )
 
 
-def synth_rig(seed: int, n_views: int = 20, noise_px: float = 0.3):
-    """Two plumb_bob cameras, cam1 beside cam0; frames where both see the whole board."""
-    from handeye_cli.core.intrinsics_rig import common_points  # noqa: F401
-
+def synth_rig(seed: int, n_views: int = 20, noise_px: float = 0.3, model: str = "plumb_bob"):
+    """Two cameras of ``model``, cam1 beside cam0; frames where both see the whole board."""
     rng = np.random.default_rng(seed)
     obj = board_points()
-    K1 = K_TRUE + np.array([[4.0, 0, -3.0], [0, 4.0, 2.0], [0, 0, 0]])
-    d1 = DIST_TRUE["plumb_bob"] * 0.9
+    K0 = K_FISHEYE if model == "equidistant" else K_TRUE
+    K1 = K0 + np.array([[4.0, 0, -3.0], [0, 4.0, 2.0], [0, 0, 0]])
+    d1 = DIST_TRUE[model] * 0.9
     cam1_T_cam0 = se3.invert_T(CAM0_T_CAM1)
     v0, v1 = [], []
     while len(v0) < n_views:
-        T = random_cam_T_target(rng, K_TRUE, obj, "plumb_bob")
+        T = random_cam_T_target(rng, K0, obj, model)
         p1 = se3.apply_T(cam1_T_cam0 @ T, obj)
-        uv1 = project_truth("plumb_bob", K1, d1, p1)
+        uv1 = project_truth(model, K1, d1, p1)
         if not np.all((uv1 > 0) & (uv1 < [W - 1, H - 1])):
             continue
-        uv0 = project_truth("plumb_bob", K_TRUE, DIST_TRUE["plumb_bob"], se3.apply_T(T, obj))
+        uv0 = project_truth(model, K0, DIST_TRUE[model], se3.apply_T(T, obj))
         name = f"frame {len(v0)}"
         v0.append(View(name=name, object_m=obj, image_px=uv0 + rng.normal(0, noise_px, uv0.shape)))
         v1.append(View(name=name, object_m=obj, image_px=uv1 + rng.normal(0, noise_px, uv1.shape)))
     return v0, v1
 
 
-def _rig_nees(seeds) -> float:
+def _rig_nees(seeds, model: str = "plumb_bob") -> float:
     from handeye_cli.core.intrinsics_rig import calibrate_rig, rig_nees
 
     values = []
+    opts = IntrinsicsOptions(model=model, drop_outliers=False)
     for seed in seeds:
-        v0, v1 = synth_rig(seed)
-        c0 = calibrate(v0, W, H, IntrinsicsOptions(drop_outliers=False))
-        c1 = calibrate(v1, W, H, IntrinsicsOptions(drop_outliers=False))
+        v0, v1 = synth_rig(seed, model=model)
+        c0 = calibrate(v0, W, H, opts)
+        c1 = calibrate(v1, W, H, opts)
         rig = calibrate_rig("cam1", list(zip(v0, v1, strict=True)), c0, c1)
         values.append(rig_nees(rig, CAM0_T_CAM1) / 6)
     return float(np.mean(values))
@@ -309,6 +432,26 @@ def test_rig_recovers_cam0_T_cam1_within_sigma():
 @pytest.mark.slow
 def test_rig_nees_20_seeds():
     assert 0.5 <= _rig_nees(range(400, 420)) <= 2.0
+
+
+def test_fisheye_rig_recovers_cam0_T_cam1_within_sigma():
+    # cv2.fisheye.stereoCalibrate starts it; our Gauss-Newton and covariance through the fisheye Jacobian
+    from handeye_cli.core.intrinsics_rig import calibrate_rig, rig_nees
+
+    v0, v1 = synth_rig(310, model="equidistant")
+    opts = IntrinsicsOptions(model="equidistant", drop_outliers=False)
+    c0, c1 = calibrate(v0, W, H, opts), calibrate(v1, W, H, opts)
+    rig = calibrate_rig("cam1", list(zip(v0, v1, strict=True)), c0, c1)
+    err_mm = 1e3 * np.abs(rig.cam0_T_cam[:3, 3] - CAM0_T_CAM1[:3, 3])
+    assert np.all(err_mm < 4 * rig.sigma_t_mm) and np.all(rig.sigma_t_mm < 3.0)
+    assert rig.corner_sigma_px == pytest.approx(0.3, rel=0.1)
+    assert rig_nees(rig, CAM0_T_CAM1) / 6 < 4.0  # measured 0.68; 20 seeds in the slow test
+
+
+@pytest.mark.slow
+def test_fisheye_rig_nees_20_seeds():
+    # measured: mean 1.21 per dof (median 1.13), about 5 min on one loaded core
+    assert 0.7 <= _rig_nees(range(500, 520), "equidistant") <= 1.4
 
 
 def test_coverage_names_empty_cells_and_select_spreads_views():

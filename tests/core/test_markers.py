@@ -29,15 +29,8 @@ from handeye_cli.core.se3 import (
 )
 from handeye_cli.errors import InputError
 from tests import real_data
+from tests.cameras import PINHOLE as CAMERA
 
-CAMERA = CameraModel(
-    camera_id="cam0",
-    width_px=640,
-    height_px=480,
-    K=np.array([[600.0, 0.0, 321.3], [0.0, 601.0, 238.7], [0.0, 0.0, 1.0]]),
-    dist=np.array([-0.1, 0.05, 1e-4, -2e-4, 0.0]),
-    distortion_model="plumb_bob",
-)
 GRID = BoardSpec(
     type="aruco_grid", squares_x=5, squares_y=4, square_mm=45, marker_mm=36, dictionary="DICT_6X6_250"
 )

@@ -70,7 +70,9 @@ def test_every_planned_pose_shows_the_whole_board_to_every_camera(configuration,
     centre = np.array([*np.mean(np.reshape(sc.board.plate_extent_m(), (2, 2)), axis=0), 0.0])
     assert len(plan.base_T_flange) == 8
     for P, C in zip(plan.base_T_flange, plan.cam_T_target, strict=True):
-        np.testing.assert_allclose(C, sim._chain_cam_T_target(sc, P), atol=1e-12)
+        inv = se3.invert_T  # the chain written out, not core/chain.py: P Y = X C, or P X C = Y
+        expected = inv(sc.X) @ P @ sc.Y if configuration == "eye_to_hand" else inv(sc.X) @ inv(P) @ sc.Y
+        np.testing.assert_allclose(C, expected, atol=1e-12)
         for cam, cam0_T_cam in zip(sc.cameras, sc.cam0_T_cams, strict=True):
             cam_T_target = se3.invert_T(cam0_T_cam) @ C
             assert visible_points(cam, cam_T_target, sc.board, margin_px=12.0).all()
@@ -250,3 +252,18 @@ def test_a_flat_workspace_cannot_be_planned_on_a_4dof_robot():
     flat = dataclasses.replace(sc, robot=dataclasses.replace(sc.robot, cylinder_height_m=0.0))
     with pytest.raises(UnsolvableError, match="do not determine|no change of height"):
         planner.plan_poses(flat, 6, np.random.default_rng(0), NOISE, constraint=constraint, n_candidates=60)
+
+
+def test_the_plan_csv_angles_read_back_through_the_kuka_preset():
+    # the plan writes KUKA A, B, C (stages/plan.py) and the folder reader reads them (controllers.py):
+    # both through se3's Euler converters, so a planned rotation comes back exactly
+    from handeye_cli.io.readers.controllers import poses_from_controller
+    from handeye_cli.stages.plan import abc_deg
+
+    R = se3.random_rotation(np.random.default_rng(11), 50)
+    R[0] = se3.Rz(0.3) @ se3.Ry(np.pi / 2) @ se3.Rx(-0.2)  # gimbal lock: B = 90 deg
+    t_mm = np.random.default_rng(12).uniform(-800.0, 800.0, (50, 3))
+    rows = np.array([[*t, *abc_deg(r)] for t, r in zip(t_mm, R, strict=True)])
+    T = poses_from_controller(rows, "kuka")
+    np.testing.assert_allclose(T[:, :3, :3], R, atol=1e-12)
+    np.testing.assert_allclose(T[:, :3, 3], t_mm / 1e3, atol=1e-15)

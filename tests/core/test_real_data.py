@@ -94,33 +94,10 @@ def test_visp_images_through_our_detector_and_solver_match_the_published_eMc():
     1.4 mm (ViSP reports mean residuals of 0.60 deg and 1.1 mm). Unscaled Andreff and Li (as OpenCV
     has them) are 41 and 53 mm off on these poses.
     """
-    import cv2
-
-    from handeye_cli.core.board import BoardSpec
-    from handeye_cli.core.camera import CameraModel
-    from handeye_cli.core.detect import detect_board, normalise_image
-
     folder, published = real_data.visp_eih()
-    camera = CameraModel(
-        camera_id="cam0",
-        width_px=640,
-        height_px=480,
-        K=np.array(
-            [[605.146728515625, 0, 325.53253173828125], [0, 604.79150390625, 244.95083618164062], [0, 0, 1]]
-        ),
-        dist=np.zeros(0),
-        distortion_model="none",
-    )
-    # 9 x 6 inner corners = 10 x 7 squares of 26.2 mm (tutorial-calibration-extrinsic.dox)
-    board = BoardSpec(type="chessboard", squares_x=10, squares_y=7, square_mm=26.2, margin_mm=5.0)
-    C = []
-    for i in range(1, 9):
-        det = detect_board(
-            normalise_image(cv2.imread(str(folder / f"image-{i}.png"), cv2.IMREAD_UNCHANGED)), board, camera
-        )
-        assert det.ok, (i, det.reason)
-        assert det.reproj_rms_px < 1.5  # a real lens, modelled without distortion (kud = 0)
-        C.append(det.cam_T_target)
+    detections = real_data.visp_board_detections(folder)
+    assert all(det.reproj_rms_px < 1.5 for det in detections)  # a real lens, modelled without distortion
+    C = [det.cam_T_target for det in detections]
     P = real_data.visp_flange_poses(folder)
     from handeye_cli.model import Configuration
 

@@ -185,3 +185,120 @@ def test_stacks_keep_their_shape():
     assert se3.rotvec_from_matrix(T[:, :3, :3]).shape == (7, 3)
     assert se3.apply_T(T, rng.normal(size=(7, 5, 3))).shape == (7, 5, 3)
     np.testing.assert_allclose(se3.invert_T(T)[3], se3.invert_T(T[3]))
+
+
+# --- every converter against scipy.spatial.transform.Rotation (issue 9, item 4) ----------------
+
+SEQUENCES = [a + b + c for a in "xyz" for b in "xyz" for c in "xyz" if a != b and b != c]  # 12 kinds
+SEQUENCES += [s.upper() for s in SEQUENCES]  # and each intrinsic: 24
+angles3 = arrays(np.float64, 3, elements=st.floats(-np.pi, np.pi))
+# near a half turn the rotation vector's sign is a choice: compare those through their matrices
+angle_rotvec = arrays(np.float64, 3, elements=st.floats(-3.2, 3.2))
+
+
+def _scipy():
+    from scipy.spatial.transform import Rotation
+
+    return Rotation
+
+
+def test_the_sequences_are_scipys_24():
+    assert len(set(SEQUENCES)) == 24
+
+
+@given(quat)
+def test_matrix_to_quaternion_agrees_with_scipy(q):
+    R = _scipy().from_quat(q).as_matrix()
+    expected = _scipy().from_matrix(R).as_quat(canonical=True)  # w >= 0, as ours
+    got = se3.quat_xyzw_from_matrix(R)
+    # with w = 0 both signs are canonical
+    assert min(np.abs(got - expected).max(), np.abs(got + expected).max()) < 1e-12
+    if expected[3] > 1e-9:
+        np.testing.assert_allclose(got, expected, atol=1e-12)
+
+
+@given(quat)
+def test_w_first_quaternions_agree_with_scipy_scalar_first(q):
+    R = se3.matrix_from_quat_xyzw(se3.quat_xyzw_from_wxyz(q))  # q read as [w, x, y, z]
+    np.testing.assert_allclose(R, _scipy().from_quat(q, scalar_first=True).as_matrix(), atol=1e-12)
+    wxyz = _scipy().from_matrix(R).as_quat(canonical=True, scalar_first=True)
+    np.testing.assert_allclose(se3.matrix_from_quat_xyzw(se3.quat_xyzw_from_wxyz(wxyz)), R, atol=1e-12)
+
+
+@given(angle_rotvec)
+def test_rotation_vectors_agree_with_scipy(v):
+    Rotation = _scipy()
+    np.testing.assert_allclose(se3.matrix_from_rotvec(v), Rotation.from_rotvec(v).as_matrix(), atol=1e-12)
+    R = Rotation.from_rotvec(v).as_matrix()
+    mine, theirs = se3.rotvec_from_matrix(R), Rotation.from_matrix(R).as_rotvec()
+    angle = np.linalg.norm(theirs)
+    assert np.linalg.norm(mine) == pytest.approx(angle, abs=1e-10)
+    assert se3.rotation_angle(R) == pytest.approx(Rotation.from_matrix(R).magnitude(), abs=1e-10)
+    if angle < np.pi - 1e-6:
+        np.testing.assert_allclose(mine, theirs, atol=1e-10)
+    else:  # a half turn: v and -v are one rotation
+        assert min(np.abs(mine - theirs).max(), np.abs(mine + theirs).max()) < 1e-6
+    np.testing.assert_allclose(se3.matrix_from_rotvec(mine), R, atol=1e-12)
+
+
+@given(quat)
+def test_rotation_vector_from_quaternion_agrees_with_scipy(q):
+    Rotation = _scipy()
+    theirs = Rotation.from_quat(q).as_rotvec()
+    mine = se3.rotvec_from_quat_xyzw(q / np.linalg.norm(q))
+    if np.linalg.norm(theirs) < np.pi - 1e-6:
+        np.testing.assert_allclose(mine, theirs, atol=1e-10)
+    np.testing.assert_allclose(se3.matrix_from_rotvec(mine), Rotation.from_quat(q).as_matrix(), atol=1e-12)
+
+
+@given(st.floats(-2 * np.pi, 2 * np.pi))
+def test_elementary_rotations_agree_with_scipy(a):
+    for fn, axis in ((se3.Rx, "x"), (se3.Ry, "y"), (se3.Rz, "z")):
+        np.testing.assert_allclose(fn(a), _scipy().from_euler(axis, a).as_matrix(), atol=1e-12)
+
+
+@given(angles3, st.sampled_from(SEQUENCES))
+def test_matrix_from_euler_agrees_with_scipy_for_every_sequence(angles, seq):
+    expected = _scipy().from_euler(seq, angles).as_matrix()
+    np.testing.assert_allclose(se3.matrix_from_euler(angles, seq), expected, atol=1e-12)
+
+
+@given(quat, st.sampled_from(SEQUENCES))
+def test_euler_from_matrix_agrees_with_scipy_for_every_sequence(q, seq):
+    R = se3.matrix_from_quat_xyzw(q)
+    mine = se3.euler_from_matrix(R, seq)
+    np.testing.assert_allclose(se3.matrix_from_euler(mine, seq), R, atol=1e-10)  # always a round trip
+    theirs = _scipy().from_matrix(R).as_euler(seq)
+    middle = theirs[1] if seq[0].lower() != seq[2].lower() else theirs[1] - np.pi / 2
+    if abs(np.cos(middle)) > 1e-3:  # away from gimbal lock the angles are unique (-pi is pi): scipy's
+        np.testing.assert_allclose(np.angle(np.exp(1j * (mine - theirs))), 0.0, atol=1e-9)
+        assert np.all(np.abs(mine) <= np.pi)
+
+
+@pytest.mark.parametrize("seq", SEQUENCES)
+def test_euler_from_matrix_at_gimbal_lock_rebuilds_the_rotation(seq):
+    proper = seq[0].lower() == seq[2].lower()
+    for middle in (0.0, np.pi) if proper else (np.pi / 2, -np.pi / 2):
+        R = se3.matrix_from_euler([0.7, middle, -0.4], seq)
+        angles = se3.euler_from_matrix(R, seq)
+        assert angles[1] == pytest.approx(middle, abs=1e-7) and angles[2] == 0.0  # scipy: the last is 0
+        np.testing.assert_allclose(se3.matrix_from_euler(angles, seq), R, atol=1e-12)
+
+
+def test_euler_from_matrix_by_hand_and_on_stacks():
+    # KUKA A, B, C = 30, 20, 10 deg back from R = Rz(A) Ry(B) Rx(C)
+    R = se3.Rz(np.deg2rad(30)) @ se3.Ry(np.deg2rad(20)) @ se3.Rx(np.deg2rad(10))
+    np.testing.assert_allclose(np.rad2deg(se3.euler_from_matrix(R, "ZYX")), [30, 20, 10], atol=1e-12)
+    # Fanuc W, P, R (fixed x, y, z) of the same rotation: reversed
+    np.testing.assert_allclose(np.rad2deg(se3.euler_from_matrix(R, "xyz")), [10, 20, 30], atol=1e-12)
+    stack = se3.random_rotation(np.random.default_rng(3), 9).reshape(3, 3, 3, 3)
+    assert se3.euler_from_matrix(stack, "ZYZ").shape == (3, 3, 3)
+    with pytest.raises(InputError, match="Euler sequence"):
+        se3.euler_from_matrix(np.eye(3), "XYY")
+
+
+@given(transforms())
+def test_log_se3_agrees_with_scipy_rotvec(T):
+    v = se3.log_se3(T)
+    np.testing.assert_allclose(v[3:], T[:3, 3], atol=0)
+    np.testing.assert_allclose(_scipy().from_rotvec(v[:3]).as_matrix(), T[:3, :3], atol=1e-12)

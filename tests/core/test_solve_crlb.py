@@ -59,3 +59,24 @@ def test_the_refinement_reaches_the_bound_and_the_linear_start_does_not():
     print("refined / CRLB", ratio_ref, "linear / CRLB", ratio_lin)
     assert np.all(ratio_ref < 1.5) and np.all(ratio_ref > 0.5)
     assert np.all(ratio_ref < ratio_lin)
+
+
+def test_the_marginal_bound_equals_the_full_models():
+    """The 12-parameter information (robot noise in the residual covariance) against the full J^T J over
+    X, Y and every robot pose, by finite differences: the same bound (Woodbury), 6-DOF and 4-DOF."""
+    from handeye_cli.core.solve import VerticalConstraint
+    from handeye_cli.core.solve.crlb import fisher_information, whitening
+
+    for configuration in Configuration:
+        for dof in (6, 4):
+            sc = make_scene(np.random.default_rng(5), configuration, n=8, dof=dof)
+            con = (
+                VerticalConstraint(target_height_m=sc.target_height_m, sigma_m=1e-3)
+                if configuration is Configuration.eye_to_hand
+                else VerticalConstraint(target_z_in_base_m=sc.target_z_in_base_m, sigma_m=1e-3)
+            )
+            cov_c = np.diag(np.repeat([np.radians(0.05) ** 2, 0.5e-3**2], 3))
+            W = whitening(np.broadcast_to(cov_c, (8, 6, 6)), "test")
+            args = (sc.base_T_flange, sc.cam_T_target, configuration, sc.X, sc.Y, W, 0.02, 0.2, dof, con)
+            fast, full = fisher_information(*args), fisher_information(*args, full=True)
+            np.testing.assert_allclose(fast, full, rtol=1e-4, atol=1e-6 * np.abs(full).max())

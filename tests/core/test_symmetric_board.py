@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from handeye_cli.core.board import BoardSpec
-from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.detect import Detection, detect_board
 from handeye_cli.core.render import render_view
 from handeye_cli.core.se3 import (
@@ -32,15 +31,8 @@ from handeye_cli.core.symmetry import canonical_reading, half_turned, resolve_ha
 from handeye_cli.model import pose_to_dict
 from handeye_cli.stages.detect import _resolve_half_turn
 from tests import real_data
+from tests.cameras import PINHOLE as CAMERA
 
-CAMERA = CameraModel(
-    camera_id="cam0",
-    width_px=640,
-    height_px=480,
-    K=np.array([[600.0, 0.0, 321.3], [0.0, 601.0, 238.7], [0.0, 0.0, 1.0]]),
-    dist=np.array([-0.1, 0.05, 1e-4, -2e-4, 0.0]),
-    distortion_model="plumb_bob",
-)
 SYMMETRIC = BoardSpec(type="chessboard", squares_x=9, squares_y=7, square_mm=25)  # 8 x 6 inner corners
 BOARDS = {
     "chessboard_symmetric": SYMMETRIC,
@@ -271,25 +263,9 @@ def test_visp_real_images_resolve_to_the_colours_reading() -> None:
     and resolving from the robot's pose files must restore one consistent reading. Measured: all 8
     frames decided by 27 of the 28 pairs, noise 0.15 deg, no conflicts.
     """
-    import cv2
-
     folder, _ = real_data.visp_eih()
-    camera = CameraModel(
-        camera_id="cam0",
-        width_px=640,
-        height_px=480,
-        K=np.array(
-            [[605.146728515625, 0, 325.53253173828125], [0, 604.79150390625, 244.95083618164062], [0, 0, 1]]
-        ),
-        dist=np.zeros(0),
-        distortion_model="none",
-    )
     board = BoardSpec(type="chessboard", squares_x=10, squares_y=7, square_mm=26.2, margin_mm=5.0)
-    C = []
-    for i in range(1, 9):
-        det = detect_board(cv2.imread(str(folder / f"image-{i}.png"), cv2.IMREAD_UNCHANGED), board, camera)
-        assert det.ok, (i, det.reason)
-        C.append(det.cam_T_target)
+    C = [det.cam_T_target for det in real_data.visp_board_detections(folder, normalise=False)]
     C = np.stack(C)
     P = real_data.visp_flange_poses(folder)
     # the half turn of this 9x6-corner grid (a permutation of its points though not of its colours)

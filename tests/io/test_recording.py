@@ -191,18 +191,25 @@ def test_mcap_bytes_are_deterministic(tmp_path, session):
     assert (tmp_path / "a.mcap").read_bytes() == (tmp_path / "b.mcap").read_bytes()
 
 
-def test_read_recording_mcap_gives_back_what_was_written(tmp_path, session):
+def test_open_recording_gives_back_what_was_written(tmp_path, session):
+    # our MCAP is read by the readers every other recording goes through (no reader of its own)
+    from handeye_cli.io.readers import open_recording
+
     path = tmp_path / "session.mcap"
     write_mcap(path, session)
-    doc, cameras, images, poses = recording.read_recording_mcap(path)
-    assert doc == manifest(session, folder=False)
-    schema.validate(doc, source=str(path), kind="recording", schema_dir=SCHEMAS)
-    keys = ("camera_id", "width_px", "height_px", "K", "distortion_model", "dist")
-    assert cameras == [{key: camera[key] for key in keys} for camera in session["cameras"]]
-    assert sorted(images) == sorted(session["images"])
-    assert [stamp for stamp, _ in poses] == STAMPS
-    for (_, T), (_, expected) in zip(poses, session["robot_poses"], strict=True):
-        np.testing.assert_allclose(T, expected, atol=1e-12)
+    rec = open_recording(path)
+    assert (rec.warnings, list(rec.cameras)) == ([], ["cam0", "cam1"])
+    for camera in session["cameras"]:
+        model = rec.cameras[camera["camera_id"]]
+        assert (model.width_px, model.height_px) == (camera["width_px"], camera["height_px"])
+        assert model.distortion_model == camera["distortion_model"]
+        np.testing.assert_array_equal(model.K, camera["K"])
+        np.testing.assert_array_equal(model.dist, camera["dist"])
+    frames = [(f.stamp_ns, f.camera_id, f.encoding, bytes(f.data)) for f in rec.image_frames()]
+    assert frames == sorted(session["images"])
+    stamps, T = rec.robot_poses()
+    assert list(stamps) == STAMPS
+    np.testing.assert_allclose(T, [pose for _, pose in session["robot_poses"]], atol=1e-12)
 
 
 def test_camera_without_distortion_is_plumb_bob_with_zero_coefficients(tmp_path, session):
@@ -213,22 +220,26 @@ def test_camera_without_distortion_is_plumb_bob_with_zero_coefficients(tmp_path,
     assert (cam0["distortion_model"], cam0["D"]) == ("plumb_bob", [0.0] * 5)
 
 
-def test_read_recording_mcap_reports_damage(tmp_path, session):
+def test_open_recording_reports_damage(tmp_path, session):
+    from handeye_cli.io.readers import open_recording
+
     path = tmp_path / "session.mcap"
     write_mcap(path, session)
     path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
-    with pytest.raises(InputError, match="session.mcap: MCAP file is truncated or corrupt"):
-        recording.read_recording_mcap(path)
+    for read in (open_recording, recording.read_manifest):
+        with pytest.raises(InputError, match="session.mcap: MCAP file is truncated or corrupt"):
+            read(path)
 
 
-def test_read_recording_mcap_of_an_artefact_names_the_missing_topic(tmp_path):
+def test_an_artefact_mcap_is_not_a_recording(tmp_path):
+    from handeye_cli.io.readers import open_recording
+
     path = tmp_path / "x.mcap"
     doc = {"schema": "handeye/example/2", "units": "SI"}
     path.write_bytes(mcap_codec.dump(doc, {}))
-    with pytest.raises(
-        InputError, match=r"x.mcap: no messages on topic '/handeye/recording' \(present: /handeye/"
-    ):
-        recording.read_recording_mcap(path)
+    assert recording.read_manifest(path) is None  # no /handeye/recording channel
+    rec = open_recording(path)
+    assert rec.cameras == {} and list(rec.image_frames()) == []
 
 
 @pytest.mark.parametrize(

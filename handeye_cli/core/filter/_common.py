@@ -18,6 +18,7 @@ import numpy as np
 from handeye_cli.core import se3
 from handeye_cli.core.filter.pairs import motion_pairs
 from handeye_cli.core.motions import AxisSpread, relative_motions, rotation_axis_spread, y_from_x
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import PARALLEL_SPREAD_DEG
 from handeye_cli.core.solve.kronecker import (
     kronecker_from_motions,
@@ -27,7 +28,6 @@ from handeye_cli.core.solve.kronecker import (
 )
 from handeye_cli.core.solve.vertical import HEIGHT_CHANGE_RTOL, VERTICAL_AXIS_TOL_DEG, unobservable_direction
 from handeye_cli.errors import InputError, UnsolvableError
-from handeye_cli.model import Configuration
 
 #: Default tolerance on rotation angles: pair angle differences and loop rotations (deg).
 DEFAULT_ANGLE_TOL_DEG = 0.5

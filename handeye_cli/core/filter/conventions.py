@@ -19,9 +19,9 @@ from handeye_cli.core.filter._common import (
 from handeye_cli.core.filter.observability import SV_FAILURE, nontrivial_check
 from handeye_cli.core.filter.pairs import motion_pairs
 from handeye_cli.core.motions import check_pose_pairs, relative_motions, screw_invariants
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import loop_residuals
 from handeye_cli.core.solve.kronecker import length_scale
-from handeye_cli.model import Configuration
 
 #: A flange or a camera this far or more (metres) from its reference is no calibration cell: millimetres.
 MM_SUSPECT_M = 20.0

@@ -8,7 +8,7 @@ import numpy as np
 
 from handeye_cli.core.filter._common import DEFAULT_ANGLE_TOL_DEG, DEFAULT_PITCH_TOL_MM, _motions
 from handeye_cli.core.motions import check_pose_pairs, screw_invariants
-from handeye_cli.model import Configuration
+from handeye_cli.core.names import Configuration
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,10 +20,10 @@ from handeye_cli.core.filter._common import (
     _translation_basis,
 )
 from handeye_cli.core.motions import AxisSpread, check_pose_pairs
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import PARALLEL_SPREAD_DEG
 from handeye_cli.core.solve.kronecker import orthonormal_complement
 from handeye_cli.core.solve.vertical import HEIGHT_CHANGE_RTOL, unobservable_direction
-from handeye_cli.model import Configuration
 
 #: How the numerical test's failure begins; the others are conditions on the robot motion alone.
 SV_FAILURE = "smallest relative singular value"

@@ -21,7 +21,7 @@ import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.motions import pair_indices
-from handeye_cli.model import Configuration
+from handeye_cli.core.names import Configuration
 
 #: Sets of up to this many frames use every pair (4,950 motions at 100 frames).
 ALL_PAIRS_MAX_FRAMES = 100
@@ -82,13 +82,16 @@ def motion_pairs(
     quality = np.empty((n, c))
     axes = np.empty((n, c, 3))
     eye_in_hand = Configuration(configuration) is Configuration.eye_in_hand
+    quat = se3.quat_xyzw_from_matrix(R)  # once per frame; each candidate motion is then a quaternion product
+    conj = quat * np.array([-1.0, -1.0, -1.0, 1.0])
     for k in range(c):  # one column at a time: memory O(N)
-        Ri, Rj = R, R[cand[:, k]]
         # the robot motion's rotation (docs/frames.md): R_j^T R_i (flange) or R_j R_i^T (base)
-        rel = np.swapaxes(Rj, 1, 2) @ Ri if eye_in_hand else Rj @ np.swapaxes(Ri, 1, 2)
-        r = se3.rotvec_from_matrix(rel)
-        angle = np.linalg.norm(r, axis=-1)
-        axes[:, k] = r / np.where(angle > 0, angle, 1.0)[:, None]
+        a, b = (conj[cand[:, k]], quat) if eye_in_hand else (quat[cand[:, k]], conj)
+        v = a[:, 3:] * b[:, :3] + b[:, 3:] * a[:, :3] + np.cross(a[:, :3], b[:, :3])
+        w = a[:, 3] * b[:, 3] - np.einsum("ni,ni->n", a[:, :3], b[:, :3])
+        s = np.linalg.norm(v, axis=-1)
+        angle = 2.0 * np.arctan2(s, np.abs(w))  # in [0, pi], the axis taken with w >= 0
+        axes[:, k] = v * (np.where(w < 0, -1.0, 1.0) / np.where(s > 0, s, 1.0))[:, None]
         q = np.sin(angle / 2.0)
         quality[:, k] = np.where(angle <= np.radians(MAX_GOOD_ANGLE_DEG), q, MIN_AXIS_WEIGHT * q)
     separation = np.ones((n, c))

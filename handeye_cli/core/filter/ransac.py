@@ -19,9 +19,9 @@ from handeye_cli.core.filter._common import (
 from handeye_cli.core.filter.invariants import PairConsistency, default_lever_arm, pair_consistency
 from handeye_cli.core.filter.pairs import motion_pairs
 from handeye_cli.core.motions import check_pose_pairs, pair_indices
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import loop_residuals
 from handeye_cli.errors import UnsolvableError
-from handeye_cli.model import Configuration
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,6 +121,31 @@ READMIT_SCORE = 3.0
 LOOP_MEDIANS = 5.0
 
 
+class _Scorer:
+    """Loop-residual scores of every frame against a chain, in units of the (possibly widened) tolerances."""
+
+    def __init__(self, P, C, configuration, angle_tol_deg: float, pitch_tol_mm: float) -> None:
+        self.P, self.C, self.configuration = P, C, configuration
+        self.given = (angle_tol_deg, pitch_tol_mm)
+        self.tol = [angle_tol_deg, pitch_tol_mm]
+
+    def score(self, fit: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(score, rot_deg, trans_mm)`` per frame against the current tolerances."""
+        rot_deg, trans_mm = loop_residuals(fit[0], fit[1], self.P, self.C, self.configuration)
+        return np.maximum(rot_deg / self.tol[0], trans_mm / self.tol[1]), rot_deg, trans_mm
+
+    def adapted(self, fit: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Scores against tolerances widened to what the frames show (see below)."""
+        rot_deg, trans_mm = loop_residuals(fit[0], fit[1], self.P, self.C, self.configuration)
+        # The loop residual of a good frame carries the whole chain's noise (a small camera far from
+        # the board errs by millimetres in depth): widen each tolerance to what the frames show,
+        # LOOP_MEDIANS medians over all frames (the median stands while outliers are fewer than
+        # half), never narrower than given.
+        self.tol[0] = max(self.given[0], LOOP_MEDIANS * float(np.median(rot_deg)))
+        self.tol[1] = max(self.given[1], LOOP_MEDIANS * float(np.median(trans_mm)))
+        return np.maximum(rot_deg / self.tol[0], trans_mm / self.tol[1]), rot_deg, trans_mm
+
+
 def ransac_frames(
     base_T_flange: np.ndarray,
     cam_T_target: np.ndarray,
@@ -200,97 +225,18 @@ def ransac_frames(
         )
     dof_used, _, _ = _robot_dof(P, dof)
     lever = default_lever_arm(P, C) if lever_arm_m is None else lever_arm_m
-    pairs = motion_pairs(P, configuration)
     tolerances = {"angle_tol_deg": angle_tol_deg, "pitch_tol_mm": pitch_tol_mm, "lever_arm_m": lever}
-    checks = pair_consistency(P, C, configuration, pairs=pairs, **tolerances)
-    all_in_sample = pair_indices(s, "all")
-
-    def consistent(sample: np.ndarray) -> bool:
-        """Every motion between the sample's frames passes the invariants (checked on the fly)."""
-        ss = np.sort(sample)
-        return bool(
-            pair_consistency(P[ss], C[ss], configuration, pairs=all_in_sample, **tolerances).passed.all()
-        )
-
-    tol = [angle_tol_deg, pitch_tol_mm]
-
-    def score(fit: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        rot_deg, trans_mm = loop_residuals(fit[0], fit[1], P, C, configuration)
-        return np.maximum(rot_deg / tol[0], trans_mm / tol[1]), rot_deg, trans_mm
-
-    best_cost, best_inliers = np.inf, None
-    needed, drawn = iterations, 0
-    while drawn < min(iterations, needed):
-        drawn += 1
-        sample = rng.choice(n, size=s, replace=False)
-        if not consistent(sample):
-            continue
-        fit = _solve_chain(P[sample], C[sample], configuration, dof_used)
-        if fit is None:
-            continue
-        sc = score(fit)[0]
-        cost = float(np.sum(np.minimum(sc, 1.0) ** 2))  # MSAC: inliers by residual, outliers by 1
-        if cost < best_cost:
-            best_cost, best_inliers = cost, sc <= 1.0
-            w = best_inliers.mean()
-            miss = 1.0 - w**s
-            if miss <= 0.0:
-                needed = 0
-            elif miss < 1.0:  # else no frame agrees with this sample, not even its own: keep drawing
-                needed = int(min(iterations, np.ceil(np.log(1 - RANSAC_CONFIDENCE) / np.log(miss))))
+    checks = pair_consistency(P, C, configuration, pairs=motion_pairs(P, configuration), **tolerances)
+    scorer = _Scorer(P, C, configuration, angle_tol_deg, pitch_tol_mm)
+    best_inliers, drawn = _draw_samples(scorer, dof_used, rng, iterations, tolerances)
     if best_inliers is None or best_inliers.sum() < s:
         raise UnsolvableError(
             f"RANSAC: none of {drawn} samples of {s} frames passed the screw invariants and gave a chain "
             f"that {s} frames agree with (within {angle_tol_deg:g} deg, {pitch_tol_mm:g} mm); loosen "
             "--angle-tol-deg / --pitch-tol-mm, or check the pose pairing and units"
         )
-
-    def adapted(fit: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Scores against tolerances widened to what the frames show (see below)."""
-        rot_deg, trans_mm = loop_residuals(fit[0], fit[1], P, C, configuration)
-        # The loop residual of a good frame carries the whole chain's noise (a small camera far from
-        # the board errs by millimetres in depth): widen each tolerance to what the frames show,
-        # LOOP_MEDIANS medians over all frames (the median stands while outliers are fewer than
-        # half), never narrower than given.
-        tol[0] = max(angle_tol_deg, LOOP_MEDIANS * float(np.median(rot_deg)))
-        tol[1] = max(pitch_tol_mm, LOOP_MEDIANS * float(np.median(trans_mm)))
-        return np.maximum(rot_deg / tol[0], trans_mm / tol[1]), rot_deg, trans_mm
-
-    inliers, result = best_inliers, None
-    for _ in range(RANSAC_REFITS):
-        fit = _solve_chain(P[inliers], C[inliers], configuration, dof_used)
-        if fit is None:
-            break
-        result = adapted(fit)
-        refit = result[0] <= 1.0
-        if np.array_equal(refit, inliers) or refit.sum() < s:
-            break
-        inliers = refit
-    if result is None:
-        raise UnsolvableError(
-            f"RANSAC: the {int(inliers.sum())} consensus frames do not determine X; "
-            "add poses rotated about a second axis"
-        )
-    inliers = result[0] <= 1.0
-    # A frame left out of the fit is scored by a residual its own pose did not pull down, while the
-    # tolerance comes from frames that were in: on small sets that alone can push a good frame out
-    # (a clean 8-image set lost one and its answer moved by 3.8 mm). Each near miss is scored again
-    # with itself in the fit, like the others; a frame whose own leverage is below 2/3 cannot come
-    # back from beyond READMIT_SCORE, and a real outlier stays out.
-    for i in np.flatnonzero(~inliers)[np.argsort(result[0][~inliers], kind="stable")]:
-        if result[0][i] > READMIT_SCORE:
-            break
-        trial = inliers.copy()
-        trial[i] = True
-        fit = _solve_chain(P[trial], C[trial], configuration, dof_used)
-        if fit is None:
-            continue
-        saved = list(tol)
-        again = adapted(fit)
-        if np.all(again[0][trial] <= 1.0):
-            inliers, result = trial, again
-        else:
-            tol[:] = saved
+    inliers, result = _refit_consensus(scorer, dof_used, best_inliers)
+    inliers, result = _readmit_near_misses(scorer, dof_used, inliers, result)
     sc, rot_deg, trans_mm = result
     n_in = int(inliers.sum())
     if n_in < min_inliers:
@@ -299,6 +245,113 @@ def ransac_frames(
             f"(--min-inliers {min_inliers}); loosen --angle-tol-deg / --pitch-tol-mm, or check the "
             "pose pairing and units"
         )
+    consistency, reasons = _consistency_and_reasons(checks, inliers, rot_deg, trans_mm)
+    return FrameFilter(
+        inliers=inliers,
+        score=sc,
+        loop_rot_deg=rot_deg,
+        loop_trans_mm=trans_mm,
+        consistency=consistency,
+        reasons=reasons,
+        dof=dof_used,
+        iterations=drawn,
+    )
+
+
+def _draw_samples(
+    scorer: _Scorer, dof_used: int, rng: np.random.Generator, iterations: int, tolerances: dict
+) -> tuple[np.ndarray | None, int]:
+    """The MSAC loop: the inlier mask of the best sample (None if none passed) and the samples drawn.
+
+    A sample whose motions fail the screw invariants is rejected unsolved; the loop stops early once
+    ``RANSAC_CONFIDENCE`` says a clean sample has been drawn.
+    """
+    P, C, configuration = scorer.P, scorer.C, scorer.configuration
+    n, s = P.shape[0], RANSAC_SAMPLE_SIZE
+    all_in_sample = pair_indices(s, "all")
+    best_cost, best_inliers = np.inf, None
+    needed, drawn = iterations, 0
+    while drawn < min(iterations, needed):
+        drawn += 1
+        sample = rng.choice(n, size=s, replace=False)
+        ss = np.sort(sample)  # every motion between the sample's frames passes the invariants
+        if not pair_consistency(P[ss], C[ss], configuration, pairs=all_in_sample, **tolerances).passed.all():
+            continue
+        fit = _solve_chain(P[sample], C[sample], configuration, dof_used)
+        if fit is None:
+            continue
+        sc = scorer.score(fit)[0]
+        cost = float(np.sum(np.minimum(sc, 1.0) ** 2))  # MSAC: inliers by residual, outliers by 1
+        if cost < best_cost:
+            best_cost, best_inliers = cost, sc <= 1.0
+            miss = 1.0 - best_inliers.mean() ** s
+            if miss <= 0.0:
+                needed = 0
+            elif miss < 1.0:  # else no frame agrees with this sample, not even its own: keep drawing
+                needed = int(min(iterations, np.ceil(np.log(1 - RANSAC_CONFIDENCE) / np.log(miss))))
+    return best_inliers, drawn
+
+
+def _refit_consensus(
+    scorer: _Scorer, dof_used: int, inliers: np.ndarray
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Refit X on the consensus set until it stops changing (at most ``RANSAC_REFITS`` times).
+
+    Returns the inliers of the final chain and its adapted scores (see :meth:`_Scorer.adapted`).
+    """
+    P, C, configuration = scorer.P, scorer.C, scorer.configuration
+    result = None
+    for _ in range(RANSAC_REFITS):
+        fit = _solve_chain(P[inliers], C[inliers], configuration, dof_used)
+        if fit is None:
+            break
+        result = scorer.adapted(fit)
+        refit = result[0] <= 1.0
+        if np.array_equal(refit, inliers) or refit.sum() < RANSAC_SAMPLE_SIZE:
+            break
+        inliers = refit
+    if result is None:
+        raise UnsolvableError(
+            f"RANSAC: the {int(inliers.sum())} consensus frames do not determine X; "
+            "add poses rotated about a second axis"
+        )
+    return result[0] <= 1.0, result
+
+
+def _readmit_near_misses(
+    scorer: _Scorer, dof_used: int, inliers: np.ndarray, result: tuple
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Score each near miss again with itself in the fit; keep it when it and every inlier then pass.
+
+    A frame left out of the fit is scored by a residual its own pose did not pull down, while the
+    tolerance comes from frames that were in: on small sets that alone can push a good frame out
+    (a clean 8-image set lost one and its answer moved by 3.8 mm). A frame whose own leverage is
+    below 2/3 cannot come back from beyond READMIT_SCORE, and a real outlier stays out.
+    """
+    P, C, configuration = scorer.P, scorer.C, scorer.configuration
+    for i in np.flatnonzero(~inliers)[np.argsort(result[0][~inliers], kind="stable")]:
+        if result[0][i] > READMIT_SCORE:
+            break
+        trial = inliers.copy()
+        trial[i] = True
+        fit = _solve_chain(P[trial], C[trial], configuration, dof_used)
+        if fit is None:
+            continue
+        saved = list(scorer.tol)
+        again = scorer.adapted(fit)
+        if np.all(again[0][trial] <= 1.0):
+            inliers, result = trial, again
+        else:
+            scorer.tol[:] = saved
+    return inliers, result
+
+
+def _consistency_and_reasons(
+    checks: PairConsistency, inliers: np.ndarray, rot_deg: np.ndarray, trans_mm: np.ndarray
+) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Per frame, the fraction of its motions to other inliers that pass the invariants, and the
+    reason of each outlier (see :func:`_outlier_reason`)."""
+    n, n_in = inliers.size, int(inliers.sum())
     tests = _invariant_tests(checks)
     frame, other, pair, starts = _frame_pairs(checks.index_pairs, n)
     to_inlier = inliers[other]
@@ -310,13 +363,4 @@ def ransac_frames(
         entries = slice(starts[i], starts[i + 1])
         mine = pair[entries][to_inlier[entries]]
         reasons[i] = _outlier_reason(mine, n_in, tests, (float(rot_deg[i]), float(trans_mm[i])))
-    return FrameFilter(
-        inliers=inliers,
-        score=sc,
-        loop_rot_deg=rot_deg,
-        loop_trans_mm=trans_mm,
-        consistency=consistency,
-        reasons=tuple(reasons),
-        dof=dof_used,
-        iterations=drawn,
-    )
+    return consistency, tuple(reasons)

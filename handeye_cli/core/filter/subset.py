@@ -14,9 +14,9 @@ from handeye_cli.core.filter._common import (
     _translation_basis,
 )
 from handeye_cli.core.motions import check_pose_pairs, relative_motions
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve.kronecker import length_scale
 from handeye_cli.errors import InputError
-from handeye_cli.model import Configuration
 
 
 @dataclass(frozen=True, eq=False)

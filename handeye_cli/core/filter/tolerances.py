@@ -30,7 +30,7 @@ import numpy as np
 from handeye_cli.core.filter._common import DEFAULT_MIN_ANGLE_DEG
 from handeye_cli.core.filter.invariants import pair_consistency
 from handeye_cli.core.filter.pairs import motion_pairs
-from handeye_cli.model import Configuration
+from handeye_cli.core.names import Configuration
 
 #: Median absolute deviation to standard deviation, for a Gaussian.
 MAD_TO_SIGMA = 1.4826

@@ -22,12 +22,12 @@ import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.motions import AxisSpread, check_pose_pairs, rotation_axis_spread
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import classic, robotworld
 from handeye_cli.core.solve.kronecker import solve_kronecker
 from handeye_cli.core.solve.sylvester import solve_sylvester
 from handeye_cli.core.solve.vertical import VERTICAL_AXIS_TOL_DEG, VerticalConstraint, solve_vertical
 from handeye_cli.errors import InputError, UnsolvableError
-from handeye_cli.model import Configuration
 
 __all__ = ["SOLVERS", "HandEyeResult", "VerticalConstraint", "loop_residuals", "solve"]
 

@@ -12,6 +12,8 @@ of :mod:`handeye_cli.core.solve.refine`):
 * a correction of every robot pose, ``P_i = [exp(w_i) R'_i | t'_i + d_i]``
   after the systematic model is undone: 6 per pose on a 6-DOF arm, only
   ``d_i`` and the yaw on a 4-DOF robot (4 per pose; section 4).
+* with ``view_errors``, a correction of every view's ``camK_T_target`` (6 per
+  view), held by a per-view pose sigma (docs/noise-estimation.md#per-view-pose-errors).
 
 Residuals, each whitened by its 1-sigma:
 
@@ -30,27 +32,34 @@ variance-component estimation (:mod:`handeye_cli.core.solve.variance`):
 the stated robot accuracy is then only a start, so that the covariance is
 right when the robot is worse (or better) than stated.
 
-A robust loss (scipy's ``rho`` with ``f_scale`` in sigmas) acts on every
-whitened residual through ``r -> f sign(r) sqrt(rho((r / f)^2))``, whose
-half sum of squares is the robust cost. The Jacobian is by finite
+Robust per frame (``loss``, default Huber): each frame's robot prior is
+weighted by how far its standardised robot correction lies from the data's
+own scale, reweighted inside the variance-component rounds; a frame whose
+chain cannot close (its robot or its view pose off) is down-weighted or
+dropped instead of moving X (docs/noise-estimation.md#frames-the-chain-cannot-close).
+A robust loss per row (``residual_loss``, scipy's ``rho`` with
+``residual_f_scale`` in sigmas) acts on every whitened residual through
+``r -> f sign(r) sqrt(rho((r / f)^2))``, whose half sum of squares is the
+robust cost. The Jacobian is by finite
 differences on the sparsity pattern (a corner sees X, Y, its camera's rig
 transform, the systematic parameters and its own frame's robot correction).
 The covariance of X, Y (and rig, systematic) is their block of
-``inv(J^T J)`` on the whitened problem, so the robot corrections are
-marginalised; with a robust loss, ``J`` is that of the transformed residual,
+``inv(J^T J)`` on the whitened problem (formed through its block-arrow
+structure, :mod:`handeye_cli.core.solve.bundle_normal`), so the robot
+corrections are marginalised; with a robust loss, ``J`` is that of the transformed residual,
 in which outliers weigh less.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.motions import rotation_axis_spread
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import PARALLEL_SPREAD_DEG, solve
 from handeye_cli.core.solve.bundle_problem import (
     SINGULAR_RTOL,
@@ -58,8 +67,10 @@ from handeye_cli.core.solve.bundle_problem import (
     Problem,
     inverse_normal,
     minimise,
+    pnp_pose_sigma,
     pnp_starts,
 )
+from handeye_cli.core.solve.bundle_result import BundleResult, result
 from handeye_cli.core.solve.bundle_views import (
     HEIGHT_FOR,
     MIN_CORNER_SIGMA_PX,
@@ -67,19 +78,17 @@ from handeye_cli.core.solve.bundle_views import (
     Views,
     read_views,
     start_rig,
-    unobservable_words,
 )
-from handeye_cli.core.solve.refine import LOSSES
-from handeye_cli.core.solve.systematic import SystematicAnalysis, analyse_systematic, systematic_model
+from handeye_cli.core.solve.refine import F_SCALE, LOSSES, OUTLIER_FACTOR
+from handeye_cli.core.solve.systematic import analyse_systematic, systematic_model
 from handeye_cli.core.solve.variance import (
-    ComponentEstimate,
     estimate_components,
+    frame_weights,
     robust_cost,
     single_thread_blas,
 )
 from handeye_cli.core.solve.vertical import VerticalConstraint
 from handeye_cli.errors import InputError, UnsolvableError
-from handeye_cli.model import Configuration
 
 __all__ = [
     "MIN_CORNERS",
@@ -90,107 +99,23 @@ __all__ = [
     "bundle_adjust",
 ]
 
-#: Smallest robot sigma taken from the data, as a fraction of the stated one (noise-free robots).
+#: Smallest robot (and per-view pose) sigma taken from the data, as a fraction of the stated (start) one.
 MIN_ROBOT_SIGMA_FRACTION = 1e-3
+ROBOT_AND_VIEW_GROUPS = ("robot_rad", "robot_m", "cam_rad", "cam_m")
 
 
-@dataclass(frozen=True, eq=False)
-class BundleResult:
-    """Outcome of :func:`bundle_adjust`.
-
-    Attributes
-    ----------
-    X, Y : ndarray, shape (4, 4)
-        ``flange_T_cam0`` and ``base_T_target`` (eye-in-hand) or
-        ``base_T_cam0`` and ``flange_T_target`` (eye-to-hand), metres.
-    cam0_T_cams : tuple of ndarray, shape (4, 4)
-        ``cam0_T_camK`` per camera (identity for cam0), metres; estimated
-        when ``estimate_rig``, else as given.
-    covariance : ndarray, shape (n, n)
-        Of the parameters named in ``parameter_names``: ``[dr_X (rad), dt_X (m),
-        dr_Y (rad), dt_Y (m)]`` (left perturbations), then ``[dr, dt]`` of each
-        estimated ``cam0_T_camK``, then the systematic parameters (unitless).
-        Robot corrections marginalised.
-    parameter_names : tuple of str
-        Names of the covariance rows.
-    sigma_X_deg, sigma_X_mm, sigma_Y_deg, sigma_Y_mm : ndarray, shape (3,)
-        1-sigma per axis of the left frame of X and of Y (base or flange).
-    robot_correction_deg, robot_correction_mm : ndarray, shape (N, 3)
-        Estimated ``w_i`` (deg, rotation vector in base) and ``d_i`` (mm, in
-        base) per pose: true minus reported, after the systematic model. On a
-        4-DOF robot ``w_i = (0, 0, yaw)``.
-    robot_correction_sigma_deg, robot_correction_sigma_mm : ndarray, shape (N, 3)
-        Their posterior 1-sigma (0 where not estimated).
-    reproj_rms_px : float
-        RMS over all corners of the reprojection error norm at the solution, px.
-    reproj_rms_px_per_frame : ndarray, shape (N,)
-        The same per frame, over all cameras, px; NaN for a frame without corners.
-    cost_before, cost_after : float
-        ``0.5 sum rho(r^2)`` of the whitened residual at the start and at the solution.
-    n_iterations : int
-        Accepted trust-region steps.
-    corner_sigma_px : float
-        1-sigma per image axis of a corner, px, as used.
-    corner_sigma_estimated : bool
-        Whether ``corner_sigma_px`` came from the PnP residuals.
-    dof : int
-        6 or 4.
-    unobservable : str or None
-        4-DOF: the direction motion cannot see, and what fixed it, in words.
-    systematic : SystematicAnalysis or None
-        Linear stage of the systematic model (observability, singular values).
-    systematic_values, systematic_sigmas : ndarray, shape (n_params,)
-        Refined model parameters and their 1-sigma (unitless); 0 and NaN for
-        unobservable ones.
-    robot_sigma_deg, robot_sigma_mm : float
-        The robot's 1-sigma as used (estimated with ``estimate_noise``).
-    corner_sigma_px_per_camera : tuple of float
-        The corner 1-sigma per camera as used, px.
-    noise : ComponentEstimate or None
-        The variance-component estimate (given, estimated, redundancy per
-        group) with ``estimate_noise``, else None.
-    diagnostics : dict
-        ``nfev``, ``status``, ``message``, ``chi2_per_dof``, ``loss``,
-        ``f_scale``, ``reproj_rms_px_start``, ``n_corners``, ``n_parameters``,
-        ``constraint``.
-    """
-
-    X: np.ndarray
-    Y: np.ndarray
-    cam0_T_cams: tuple[np.ndarray, ...]
-    covariance: np.ndarray
-    parameter_names: tuple[str, ...]
-    sigma_X_deg: np.ndarray
-    sigma_X_mm: np.ndarray
-    sigma_Y_deg: np.ndarray
-    sigma_Y_mm: np.ndarray
-    robot_correction_deg: np.ndarray
-    robot_correction_mm: np.ndarray
-    robot_correction_sigma_deg: np.ndarray
-    robot_correction_sigma_mm: np.ndarray
-    reproj_rms_px: float
-    reproj_rms_px_per_frame: np.ndarray
-    cost_before: float
-    cost_after: float
-    n_iterations: int
-    corner_sigma_px: float
-    corner_sigma_estimated: bool
-    dof: int
-    unobservable: str | None
-    systematic: SystematicAnalysis | None
-    systematic_values: np.ndarray
-    systematic_sigmas: np.ndarray
-    diagnostics: dict = field(default_factory=dict)
-    robot_sigma_deg: float = float("nan")
-    robot_sigma_mm: float = float("nan")
-    corner_sigma_px_per_camera: tuple = ()
-    noise: ComponentEstimate | None = None
-
-
-def _check_arguments(loss, robot_sigma_mm, robot_sigma_deg, corner_sigma_px, f_scale) -> None:
-    if loss not in LOSSES:
-        raise InputError(f"loss: expected one of {', '.join(LOSSES)}, got {loss!r}")
-    given_sigmas = {"robot_sigma_mm": robot_sigma_mm, "robot_sigma_deg": robot_sigma_deg, "f_scale": f_scale}
+def _check_arguments(
+    loss, residual_loss, robot_sigma_mm, robot_sigma_deg, corner_sigma_px, f_scale, residual_f_scale
+) -> None:
+    for name, value in (("loss", loss), ("residual_loss", residual_loss)):
+        if value not in LOSSES:
+            raise InputError(f"{name}: expected one of {', '.join(LOSSES)}, got {value!r}")
+    given_sigmas = {
+        "robot_sigma_mm": robot_sigma_mm,
+        "robot_sigma_deg": robot_sigma_deg,
+        "f_scale": f_scale,
+        "residual_f_scale": residual_f_scale,
+    }
     if corner_sigma_px is not None:
         given_sigmas["corner_sigma_px"] = corner_sigma_px
     for name, value in given_sigmas.items():
@@ -258,9 +183,12 @@ def bundle_adjust(
     dof: int | None = None,
     constraint: VerticalConstraint | None = None,
     systematic: str = "none",
-    loss: str = "linear",
-    f_scale: float = 3.0,
+    loss: str = "huber",
+    f_scale: float = F_SCALE,
+    residual_loss: str = "linear",
+    residual_f_scale: float = 3.0,
     estimate_noise: bool = False,
+    view_errors: bool = False,
 ) -> BundleResult:
     """Refine X and Y on the corners' reprojection error with robot priors (docs/solvers.md#corner-bundle).
 
@@ -300,15 +228,27 @@ def bundle_adjust(
         4-DOF (required): the height matching the configuration and its ``sigma_m``.
     systematic : str
         Systematic robot model (:data:`handeye_cli.core.solve.systematic.SYSTEMATIC_MODELS`).
-    loss : {"linear", "soft_l1", "huber", "cauchy"}
-        Robust loss on every whitened residual.
+    loss : {"huber", "linear", "soft_l1", "cauchy"}
+        Robust loss of each frame, on its robot prior: the frame's robot correction, standardised,
+        against the data's own scale (docs/noise-estimation.md#frames-the-chain-cannot-close); a frame
+        beyond ``OUTLIER_FACTOR * f_scale`` scales is dropped. ``linear``: every frame at weight 1.
     f_scale : float
-        Whitened residual at which a robust loss starts to bend (sigmas).
+        Where the frame loss bends, in the data's scales (``mad_sigma``, floored at the model's 1).
+    residual_loss : {"linear", "soft_l1", "huber", "cauchy"}
+        Robust loss on every whitened residual row (corners and priors) on its own.
+    residual_f_scale : float
+        Whitened residual at which ``residual_loss`` starts to bend (sigmas).
     estimate_noise : bool
         Estimate the corner sigma of every camera and the robot's rotation
         and translation sigmas from the residuals by variance-component
         estimation (:mod:`handeye_cli.core.solve.variance`), starting from the
         values given; the height's sigma stays as stated.
+    view_errors : bool, optional
+        Give every view's pose a correction (6 unknowns) held by a per-view pose sigma, a variance
+        component of its own (``cam_rad``, ``cam_m``) estimated from the data, started at what the
+        corners alone say a PnP pose is good to (docs/noise-estimation.md#per-view-pose-errors).
+        Off by default: per frame it has the same six degrees of freedom as the robot correction, and
+        the variance components then split a frame's error between the two arbitrarily.
 
     Returns
     -------
@@ -327,7 +267,9 @@ def bundle_adjust(
         Fewer than 3 frames with corners, or ``J^T J`` singular at the solution.
     """
     configuration = Configuration(configuration)
-    _check_arguments(loss, robot_sigma_mm, robot_sigma_deg, corner_sigma_px, f_scale)
+    _check_arguments(
+        loss, residual_loss, robot_sigma_mm, robot_sigma_deg, corner_sigma_px, f_scale, residual_f_scale
+    )
     P = se3.check_se3(np.asarray(base_T_flange, dtype=float), "base_T_flange")
     if P.ndim != 3:
         raise InputError(f"base_T_flange: expected shape (N, 4, 4), got {P.shape}")
@@ -379,6 +321,7 @@ def bundle_adjust(
         dof=dof,
         constraint=constraint,
         estimate_rig=estimate_rig,
+        view_errors=bool(view_errors),
     )
     x0 = np.zeros(problem.n_par)
     x0[problem.i_sys : problem.i_rob] = z0
@@ -389,39 +332,81 @@ def bundle_adjust(
     given = {g: corner_sigma_px for g in cam_groups}
     given.update({"robot_rad": np.radians(robot_sigma_deg), "robot_m": robot_sigma_mm / 1e3})
     floors = {g: MIN_CORNER_SIGMA_PX for g in cam_groups}
-    floors.update({g: MIN_ROBOT_SIGMA_FRACTION * given[g] for g in ("robot_rad", "robot_m")})
+    if problem.n_views:
+        given["cam_rad"], given["cam_m"] = pnp_pose_sigma(views, cameras, pnp, corner_sigma_px)
+    floors.update({g: MIN_ROBOT_SIGMA_FRACTION * given[g] for g in given if g in ROBOT_AND_VIEW_GROUPS})
 
-    def split(sigmas: dict) -> tuple[np.ndarray, np.ndarray]:
-        return np.array([sigmas[g] for g in cam_groups]), problem.robot_sigma(
-            sigmas["robot_rad"], sigmas["robot_m"]
+    def split(sigmas: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        view = np.repeat([sigmas["cam_rad"], sigmas["cam_m"]], 3) if problem.n_views else np.zeros(6)
+        return (
+            np.array([sigmas[g] for g in cam_groups]),
+            problem.robot_sigma(sigmas["robot_rad"], sigmas["robot_m"]),
+            view,
         )
 
-    start_sigmas = split(given)
-    cost_before = robust_cost(problem.residuals(x0, *start_sigmas), loss, f_scale)
+    cost_before = robust_cost(problem.residuals(x0, *split(given)), residual_loss, residual_f_scale)
     current = {"x": x0}
 
     def solve_once(sigmas: dict):
-        corner_sigma, rob_sigma = split(sigmas)
-        res = minimise(problem, current["x"], corner_sigma, rob_sigma, loss, f_scale, sparsity, distance_m)
-        current["x"] = res.x
-        cov_full = inverse_normal(res.jac)
-        return res.fun, res.jac, cov_full, (res, cov_full, corner_sigma, rob_sigma)
+        split_sigmas = split(sigmas)
+        for _ in range(MAX_REWEIGHTS):
+            res = minimise(
+                problem, current["x"], split_sigmas, residual_loss, residual_f_scale, sparsity, distance_m
+            )
+            current["x"] = res.x  # the next solve starts here (warm start)
+            cov_full = inverse_normal(problem, res.jac)
+            used = problem.frame_weight.copy()
+            frames = frame_weights(
+                problem.robot_statistics(res.x, cov_full, split_sigmas[1]),
+                loss,
+                f_scale,
+                floor=FRAME_SCALE_FLOOR,
+                outlier_factor=OUTLIER_FACTOR,
+            )
+            if np.max(np.abs(frames.weights - used)) < WEIGHT_ATOL or _too_few(frames.weights, problem):
+                break
+            problem.frame_weight = frames.weights  # solve again with the new weights
+        return res.fun, res.jac, cov_full, (res, cov_full, split_sigmas, used, frames)
 
     with single_thread_blas():
         if estimate_noise:
-            noise, state = estimate_components(solve_once, groups, given, floors=floors, settled=_settled)
+            noise, state = estimate_components(
+                solve_once,
+                groups,
+                given,
+                floors=floors,
+                settled=_settled,
+                row_weights=lambda state: problem.row_weights_for(state[3]),
+            )
         else:
             _, J, cov_full, state = solve_once(given)
             noise = None
-    res, cov_full, corner_sigma, rob_sigma = state
-    return _result(
-        problem, res, cov_full, corner_sigma, rob_sigma, analysis, noise,
+    res, cov_full, split_sigmas, used, frames = state
+    return result(
+        problem, res, cov_full, split_sigmas, analysis, noise,
         cost_before=cost_before,
         reproj_start=np.concatenate(problem.pixel_errors(x0)),
         sigma_estimated=sigma_estimated or (noise is not None),
         loss=loss,
         f_scale=f_scale,
+        residual_loss=residual_loss,
+        frame_weights=used,
+        frames=frames,
     )  # fmt: skip
+
+
+#: Reweighting stops when no frame's weight changes by more than this between two solves.
+WEIGHT_ATOL = 1e-3
+#: At most this many solves at one set of sigmas (the weights of a loss that bends settle in 2 to 4).
+MAX_REWEIGHTS = 8
+#: The frame loss's scale is at least the model's own: a set whose frames agree better than their
+#: sigmas say (a robot better than stated) is not searched for outliers at its own, smaller, spread.
+FRAME_SCALE_FLOOR = 1.0
+
+
+def _too_few(weights: np.ndarray, problem) -> bool:
+    """Fewer than 3 frames with corners would keep weight: keep the weights of the last solve instead."""
+    return int(np.sum((weights > 0) & problem.seen)) < 3
 
 
 #: The noise estimate has settled when X, Y move by less than this fraction of their sigma between rounds
@@ -431,88 +416,10 @@ SETTLED_FRACTION = 0.01
 
 def _settled(previous, state) -> bool:
     """X, Y and their sigmas no longer move between two rounds of the noise estimate."""
-    (res0, cov0, *_), (res1, cov1, *_) = previous, state
-    sd0, sd1 = np.sqrt(np.diag(cov0)[:12]), np.sqrt(np.diag(cov1)[:12])
+    (res0, cov0, _, w0, _), (res1, cov1, _, w1, _) = previous, state
+    sd0, sd1 = np.sqrt(cov0.diagonal()[:12]), np.sqrt(cov1.diagonal()[:12])
     moved = np.max(np.abs(res1.x[:12] - res0.x[:12]) / sd1)
-    return bool(moved < SETTLED_FRACTION and np.max(np.abs(sd1 / sd0 - 1.0)) < SETTLED_FRACTION)
-
-
-def _result(problem, res, cov_full, corner_sigma, rob_sigma, analysis, noise, **info) -> BundleResult:
-    """Covariance in the reported parameters, per-axis sigmas, corrections and fit of one solution."""
-    n, i_sys, i_rob, n_main = problem.n, problem.i_sys, problem.i_rob, problem.i_rob
-    model = problem.model
-    X, Y, rig, s, xi, _ = problem.unpack(res.x)
-    cov = cov_full[:n_main, :n_main]
-    if problem.n_sys:
-        # z -> s through the basis: the covariance is reported in the model's own parameters
-        T = np.zeros((i_sys + model.size, n_main))
-        T[:i_sys, :i_sys] = np.eye(i_sys)
-        T[i_sys:, i_sys:] = problem.basis
-        cov = T @ cov @ T.T
-    sys_sigmas = np.full(model.size, np.nan)
-    if problem.n_sys:
-        sys_sigmas = np.where(analysis.observable, np.sqrt(np.diag(cov[i_sys:, i_sys:])), np.nan)
-    sd = np.sqrt(np.diag(cov))
-    rob_sd = problem.corrections(np.sqrt(np.diag(cov_full)[i_rob:]).reshape(n, problem.k_dof))
-    wcorr = problem.corrections(xi)
-
-    errors = problem.pixel_errors(res.x)
-    sq = np.zeros(n)
-    counts = np.zeros(n)
-    for d, e in zip(problem.data, errors, strict=True):
-        sq += np.bincount(d.frame, weights=np.sum(e**2, axis=1), minlength=n)
-        counts += np.bincount(d.frame, minlength=n)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        per_frame = np.sqrt(sq / counts)
-    all_e = np.concatenate(errors)
-    reproj_start = info["reproj_start"]
-    m = problem.n_res - problem.n_par
-    whitened = problem.residuals(res.x, corner_sigma, rob_sigma)
-    constraint = problem.constraint
-    return BundleResult(
-        X=X,
-        Y=Y,
-        cam0_T_cams=tuple(rig),
-        covariance=cov,
-        parameter_names=tuple(problem.names()),
-        sigma_X_deg=np.degrees(sd[:3]),
-        sigma_X_mm=1e3 * sd[3:6],
-        sigma_Y_deg=np.degrees(sd[6:9]),
-        sigma_Y_mm=1e3 * sd[9:12],
-        robot_correction_deg=np.degrees(wcorr[:, :3]),
-        robot_correction_mm=1e3 * wcorr[:, 3:],
-        robot_correction_sigma_deg=np.degrees(rob_sd[:, :3]),
-        robot_correction_sigma_mm=1e3 * rob_sd[:, 3:],
-        reproj_rms_px=float(np.sqrt(np.mean(np.sum(all_e**2, axis=1)))),
-        reproj_rms_px_per_frame=per_frame,
-        cost_before=info["cost_before"],
-        cost_after=float(res.cost),
-        n_iterations=int(res.njev) - 1,
-        corner_sigma_px=float(corner_sigma[0]),
-        corner_sigma_estimated=info["sigma_estimated"],
-        dof=problem.dof,
-        unobservable=unobservable_words(problem.P, problem.configuration, constraint)
-        if problem.dof == 4
-        else None,
-        systematic=analysis,
-        systematic_values=s,
-        systematic_sigmas=sys_sigmas,
-        diagnostics={
-            "nfev": int(res.nfev),
-            "status": int(res.status),
-            "message": str(res.message),
-            "chi2_per_dof": float(np.sum(whitened**2) / m) if m > 0 else float("nan"),
-            "loss": info["loss"],
-            "f_scale": float(info["f_scale"]),
-            "reproj_rms_px_start": float(np.sqrt(np.mean(np.sum(reproj_start**2, axis=1)))),
-            "n_corners": problem.i_prior // 2,
-            "n_parameters": problem.n_par,
-            "constraint": None
-            if problem.dof == 6
-            else {"source": constraint.given()[0], "sigma_m": float(constraint.sigma_m)},
-        },
-        robot_sigma_deg=float(np.degrees(rob_sigma[0 if problem.dof == 6 else 3])),
-        robot_sigma_mm=float(1e3 * rob_sigma[3 if problem.dof == 6 else 0]),
-        corner_sigma_px_per_camera=tuple(float(v) for v in corner_sigma),
-        noise=noise,
+    reweighted = np.max(np.abs(w1 - w0)) >= WEIGHT_ATOL
+    return bool(
+        moved < SETTLED_FRACTION and np.max(np.abs(sd1 / sd0 - 1.0)) < SETTLED_FRACTION and not reweighted
     )

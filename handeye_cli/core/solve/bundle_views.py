@@ -12,9 +12,9 @@ import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.camera import CameraModel
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve.vertical import VerticalConstraint, unobservable_direction
 from handeye_cli.errors import InputError, UnsolvableError
-from handeye_cli.model import Configuration
 
 #: Fewest corners in one view: what PnP needs for the start and the corner sigma.
 MIN_CORNERS = 4

@@ -22,9 +22,9 @@ import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.motions import relative_motions, y_from_x
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve.kronecker import solve_translation
 from handeye_cli.errors import UnsolvableError
-from handeye_cli.model import Configuration
 
 #: The motion angles OpenCV's Tsai keeps: ``0.3 <= 2 sin(theta / 2) <= 1.7``, degrees.
 OPENCV_TSAI_ANGLE_RANGE_DEG = (float(np.degrees(2 * np.arcsin(0.15))), float(np.degrees(2 * np.arcsin(0.85))))

@@ -17,10 +17,157 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handeye_cli.core.solve.refine import PairProblem, whitening
+from handeye_cli.core import se3
+from handeye_cli.core.chain import perturb as _perturb
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve.vertical import VerticalConstraint
 from handeye_cli.errors import InputError, UnsolvableError
-from handeye_cli.model import Configuration
+
+
+def whitening(cov: np.ndarray, where: str) -> np.ndarray:
+    """``W`` (N, 6, 6) with ``W^T W = inv(cov)`` per pose: ``W r`` is a whitened residual."""
+    cov = np.asarray(cov, dtype=float)
+    if cov.ndim != 3 or cov.shape[1:] != (6, 6) or not np.all(np.isfinite(cov)):
+        raise InputError(f"{where}: expected finite covariances of shape (N, 6, 6), got {cov.shape}")
+    try:
+        L = np.linalg.cholesky(0.5 * (cov + np.swapaxes(cov, 1, 2)))
+    except np.linalg.LinAlgError:
+        raise InputError(f"{where}: a covariance is not positive definite") from None
+    return np.linalg.inv(L)
+
+
+class PairProblem:
+    """Parameters ``[X 6 | Y 6 | robot k per pose]``; rows ``[camera 6 per pose | robot k per pose | height]``."""
+
+    def __init__(self, P, C, configuration, X0, Y0, dof, constraint):
+        self.P = np.asarray(P, dtype=float)
+        self.C_inv = se3.invert_T(np.asarray(C, dtype=float))
+        self.configuration = Configuration(configuration)
+        self.X0, self.Y0 = X0, Y0
+        self.dof = dof
+        self.n = self.P.shape[0]
+        self.k = 6 if dof == 6 else 4
+        self.constraint = constraint
+        self.n_par = 12 + self.k * self.n
+        self.n_res = 6 * self.n + self.k * self.n + (1 if dof == 4 else 0)
+        if dof == 4:
+            self.source = constraint.given()[0]
+            self.height = float(getattr(constraint, self.source))
+
+    def corrections(self, xi: np.ndarray) -> np.ndarray:
+        if self.dof == 6:
+            return xi
+        return np.concatenate([np.zeros((self.n, 2)), xi[:, 3:4], xi[:, :3]], axis=1)  # [w | d]
+
+    def robot_sigma(self, sigma_rad: float, sigma_m: float) -> np.ndarray:
+        if self.dof == 6:
+            return np.repeat([sigma_rad, sigma_m], 3)
+        return np.array([sigma_m, sigma_m, sigma_m, sigma_rad])  # [d_x, d_y, d_z, yaw]
+
+    def camera_errors(self, p: np.ndarray) -> np.ndarray:
+        """``log(inv(C_i) C_pred_i)`` (N, 6), the right perturbation of PnP's covariance."""
+        X, Y = _perturb(self.X0, p[:6]), _perturb(self.Y0, p[6:12])
+        P_true = _perturb(self.P, self.corrections(p[12:].reshape(self.n, self.k)))
+        if self.configuration is Configuration.eye_to_hand:
+            C_pred = se3.invert_T(X) @ P_true @ Y
+        else:
+            C_pred = se3.invert_T(X) @ se3.invert_T(P_true) @ Y
+        return se3.log_se3(self.C_inv @ C_pred)
+
+    def residuals(self, p: np.ndarray, cam_white: np.ndarray, rob_sigma: np.ndarray) -> np.ndarray:
+        """Whitened: ``W_i e_i`` per pose (``cam_white`` (N, 6, 6)), robot corrections, the height."""
+        e = np.einsum("nij,nj->ni", cam_white, self.camera_errors(p))
+        parts = [e.ravel(), (p[12:].reshape(self.n, self.k) / rob_sigma).ravel()]
+        if self.dof == 4:
+            Y = _perturb(self.Y0, p[6:12])
+            if self.source == "target_height_m":
+                predicted = (self.P[0, :3, :3] @ Y[:3, 3])[2]  # (R_P Y.t)_z, the same for every pose
+            elif self.source == "target_z_in_base_m":
+                predicted = Y[2, 3]
+            else:
+                predicted = _perturb(self.X0, p[:6])[2, 3]
+            parts.append(np.array([(predicted - self.height) / self.constraint.sigma_m]))
+        return np.concatenate(parts)
+
+    def sparsity(self):
+        from scipy.sparse import coo_matrix
+
+        n, k = self.n, self.k
+        cam_rows = np.arange(6 * n).reshape(n, 6)
+        rows = [np.repeat(cam_rows.ravel(), 12)]
+        cols = [np.tile(np.arange(12), 6 * n)]
+        rows.append(np.repeat(cam_rows.ravel(), k))  # pose i's rows see its own correction
+        cols.append((12 + k * np.repeat(np.arange(n), 6)[:, None] + np.arange(k)).ravel())
+        rows.append(6 * n + np.arange(k * n))
+        cols.append(12 + np.arange(k * n))
+        if self.dof == 4:
+            rows.append(np.full(12, self.n_res - 1))  # the height row sees X and Y
+            cols.append(np.arange(12))
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        sp = coo_matrix((np.ones(r.size), (r, c)), shape=(self.n_res, self.n_par)).tocsr()
+        sp.data[:] = 1
+        return sp
+
+    def groups(self, per_pose_covariance: bool) -> dict[str, np.ndarray]:
+        n, k = self.n, self.k
+        cam = np.arange(6 * n).reshape(n, 6)
+        out = (
+            {"cam_scale": cam.ravel()}
+            if per_pose_covariance
+            else {"cam_rad": cam[:, :3].ravel(), "cam_m": cam[:, 3:].ravel()}
+        )
+        prior = 6 * n + np.arange(k * n).reshape(n, k)
+        if self.dof == 6:
+            out["robot_rad"], out["robot_m"] = prior[:, :3].ravel(), prior[:, 3:].ravel()
+        else:
+            out["robot_m"], out["robot_rad"] = prior[:, :3].ravel(), prior[:, 3].ravel()
+        return out
+
+    def information(self, p, cam_white, rob_sigma, sparsity=None):
+        """``J`` (sparse) of the whitened residual at ``p`` by finite differences, and ``J^T J`` (dense)."""
+        from scipy.optimize._numdiff import approx_derivative
+
+        J = approx_derivative(
+            lambda q: self.residuals(q, cam_white, rob_sigma),
+            p,
+            sparsity=self.sparsity() if sparsity is None else sparsity,
+            method="2-point",
+        )
+        return J, (J.T @ J).toarray()
+
+
+def fisher_information(
+    P, C, configuration, X, Y, W, robot_sigma_deg, robot_sigma_mm, dof, constraint, full=False
+):
+    """The bound ``inv(F)`` of X and Y (12, 12), with the robot poses marginalised.
+
+    ``full=False``: ``F = sum_i J_i^T inv(S_i) J_i`` (+ the height row), ``S_i = Sigma_C,i + J_P,i Sigma_P J_P,i^T``
+    with the analytic Jacobians of :func:`handeye_cli.core.solve.refine.linearise`: by Woodbury, exactly
+    the Schur complement of the full information over X, Y and every robot pose at the truth (zero residual).
+    ``full=True``: that full ``J^T J`` of :class:`PairProblem` by finite differences, inverted (the check).
+    """
+    from handeye_cli.core.solve.refine import linearise
+
+    X, Y = np.asarray(X, float), np.asarray(Y, float)
+    if full:
+        problem = PairProblem(P, C, configuration, X, Y, dof, constraint)
+        rob = problem.robot_sigma(np.radians(robot_sigma_deg), robot_sigma_mm / 1e3)
+        _, F = problem.information(np.zeros(problem.n_par), W, rob)
+    else:
+        source = constraint.given()[0] if dof == 4 else None
+        lin = linearise(P, se3.invert_T(C), configuration, X, Y, dof, constraint, source)
+        r, m = np.radians(robot_sigma_deg) ** 2, (robot_sigma_mm / 1e3) ** 2
+        S_P = np.diag([r, r, r, m, m, m] if dof == 6 else [m, m, m, r])
+        S = np.linalg.inv(np.swapaxes(W, 1, 2) @ W) + lin.J_P @ S_P @ np.swapaxes(lin.J_P, 1, 2)
+        F = (np.swapaxes(lin.J, 1, 2) @ np.linalg.solve(S, lin.J)).sum(0)
+        if dof == 4:
+            F = F + np.outer(lin.height_grad, lin.height_grad)
+    eig = np.linalg.eigvalsh(F)
+    if not eig[0] > 1e-14 * eig[-1]:
+        raise UnsolvableError(
+            "Cramer-Rao bound: the Fisher information is singular (an unobservable direction)"
+        )
+    return np.linalg.inv(F)[:12, :12]
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,17 +257,9 @@ def cramer_rao_bound(
         raise InputError(
             "a 4-DOF bound needs the height and its sigma (the height is unobservable from motion)"
         )
-    problem = PairProblem(
-        P, cam_T_target, configuration, np.asarray(X, float), np.asarray(Y, float), dof, constraint
+    cov = fisher_information(
+        P, cam_T_target, configuration, X, Y, W, robot_sigma_deg, robot_sigma_mm, dof, constraint
     )
-    rob = problem.robot_sigma(np.radians(robot_sigma_deg), robot_sigma_mm / 1e3)
-    _, F = problem.information(np.zeros(problem.n_par), W, rob)
-    eig = np.linalg.eigvalsh(F)
-    if not eig[0] > 1e-14 * eig[-1]:
-        raise UnsolvableError(
-            "Cramer-Rao bound: the Fisher information is singular (an unobservable direction)"
-        )
-    cov = np.linalg.inv(F)[:12, :12]
     sd = np.sqrt(np.diag(cov))
     return Bound(
         covariance=cov,

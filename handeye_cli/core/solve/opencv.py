@@ -32,8 +32,8 @@ from __future__ import annotations
 import numpy as np
 
 from handeye_cli.core import se3
+from handeye_cli.core.names import Configuration
 from handeye_cli.errors import InputError, UnsolvableError
-from handeye_cli.model import Configuration
 
 HAND_EYE_METHODS: dict[str, str] = {
     "tsai": "CALIB_HAND_EYE_TSAI",

@@ -20,8 +20,8 @@ import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.motions import robot_world_form
+from handeye_cli.core.names import Configuration
 from handeye_cli.errors import UnsolvableError
-from handeye_cli.model import Configuration
 
 
 def _camera_left_form(base_T_flange, cam_T_target, configuration) -> tuple[np.ndarray, np.ndarray]:

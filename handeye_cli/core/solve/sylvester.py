@@ -25,9 +25,9 @@ import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.motions import relative_motions, y_from_x
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve.classic import tsai
 from handeye_cli.core.solve.kronecker import kronecker_system, length_scale, solve_translation
-from handeye_cli.model import Configuration
 
 #: Stop when ``|R^T R - I|_F`` falls below this.
 CONSTRAINT_TOL = 1e-12

@@ -41,10 +41,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handeye_cli.core import se3
-from handeye_cli.core.solve.refine import _perturb
+from handeye_cli.core import chain, se3
+from handeye_cli.core.names import Configuration
 from handeye_cli.errors import InputError
-from handeye_cli.model import Configuration
 
 SYSTEMATIC_MODELS: tuple[str, ...] = ("none", "scale", "affine", "yaw_scale", "scale+yaw_scale")
 
@@ -298,7 +297,9 @@ def analyse_systematic(
 
     def residual(theta: np.ndarray, X0: np.ndarray, Y0: np.ndarray) -> np.ndarray:
         P_true = model.true_poses(P, theta[12:])
-        return _loop_residual(_perturb(X0, theta[:6]), _perturb(Y0, theta[6:12]), P_true, C, configuration, L)
+        return _loop_residual(
+            chain.perturb(X0, theta[:6]), chain.perturb(Y0, theta[6:12]), P_true, C, configuration, L
+        )
 
     def jacobian(theta: np.ndarray, X0: np.ndarray, Y0: np.ndarray) -> np.ndarray:
         cols = []
@@ -329,7 +330,7 @@ def analyse_systematic(
         norms = np.linalg.norm(M, axis=0)
         # the 4-DOF height (section 4) is in the null space of M: keep its start, never step along it
         step = np.linalg.lstsq(M / norms, -residual(theta, X1, Y1), rcond=XY_RANK_RTOL)[0] / norms
-        X1, Y1 = _perturb(X1, step[:6]), _perturb(Y1, step[6:12])
+        X1, Y1 = chain.perturb(X1, step[:6]), chain.perturb(Y1, step[6:12])
         z = z + step[12:]
     theta = np.concatenate([np.zeros(12), basis @ z])
     r = residual(theta, X1, Y1)

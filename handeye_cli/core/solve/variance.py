@@ -76,17 +76,24 @@ class ComponentEstimate:
     converged: bool
 
 
-def group_redundancy(J, cov: np.ndarray, groups: Mapping[str, np.ndarray]) -> dict[str, float]:
+def group_redundancy(
+    J, cov: np.ndarray, groups: Mapping[str, np.ndarray], row_weights: np.ndarray | None = None
+) -> dict[str, float]:
     """``r_g = n_g - trace(J_g inv(J^T J) J_g^T)`` per group of rows.
 
     Parameters
     ----------
     J : ndarray or scipy sparse matrix, shape (m, n)
         Jacobian of the whitened residuals at the solution.
-    cov : ndarray, shape (n, n)
-        ``inv(J^T J)``.
+    cov : ndarray or scipy sparse matrix, shape (n, n)
+        ``inv(J^T J)``; a sparse one needs only the entries where some ``J_g^T J_g`` has any
+        (:func:`handeye_cli.core.solve.bundle_normal.arrow_inverse`).
     groups : mapping of str to ndarray of int
         Row indices of each group.
+    row_weights : ndarray, shape (m,), optional
+        Robust weight of each row (its whitening already multiplied by ``sqrt(w)`` in ``J``, the row's
+        variance taken as ``sigma^2 / w``): a row of weight 0 has no residual and no Jacobian and
+        counts for nothing in ``n_g``; any other counts 1.
 
     Returns
     -------
@@ -97,9 +104,16 @@ def group_redundancy(J, cov: np.ndarray, groups: Mapping[str, np.ndarray]) -> di
     for name, rows in groups.items():
         Jg = J[rows]
         N = Jg.T @ Jg
-        N = N.toarray() if hasattr(N, "toarray") else np.asarray(N)
-        out[name] = float(len(rows) - np.sum(cov * N))
+        if hasattr(cov, "multiply"):  # sparse: sum over the pattern of both
+            trace = float(cov.multiply(N).sum())
+        else:
+            trace = float(np.sum(cov * (N.toarray() if hasattr(N, "toarray") else np.asarray(N))))
+        out[name] = float(_row_count(rows, row_weights) - trace)
     return out
+
+
+def _row_count(rows: np.ndarray, row_weights: np.ndarray | None) -> float:
+    return float(len(rows)) if row_weights is None else float(np.count_nonzero(row_weights[rows] > 0))
 
 
 def estimate_components(
@@ -110,6 +124,7 @@ def estimate_components(
     fixed: Sequence[str] = (),
     floors: Mapping[str, float] | None = None,
     settled: Callable[[object, object], bool] | None = None,
+    row_weights: Callable[[object], np.ndarray] | None = None,
     max_iterations: int = VCE_MAX_ITERATIONS,
     rtol: float = VCE_RTOL,
 ) -> tuple[ComponentEstimate, object]:
@@ -137,6 +152,10 @@ def estimate_components(
         no longer move between rounds (a group whose sigma still drifts, e.g.
         a robot far better than the camera running towards 0, then no longer
         matters); also stops the iteration.
+    row_weights : callable, optional
+        ``row_weights(state) -> (m,)``: the robust weight of every row in that round's solve (an
+        iteratively reweighted loss); each group's sigma then comes from its weighted rows
+        (:func:`group_redundancy`).
 
     Returns
     -------
@@ -157,7 +176,8 @@ def estimate_components(
         if settled is not None and previous is not None and settled(previous, state):
             converged = True
             break
-        redundancy = group_redundancy(J, cov, groups)
+        weights = None if row_weights is None else row_weights(state)
+        redundancy = group_redundancy(J, cov, groups, weights)
         new = dict(sigmas)
         for g, rows in groups.items():
             if g in fixed or g in frozen or redundancy[g] < MIN_REDUNDANCY:
@@ -175,7 +195,8 @@ def estimate_components(
             # of it (measured: 1 % in 4 to 6 rounds), and only near the fixed point
             ratio = omega / redundancy[g]
             near = 1.0 / NEWTON_RANGE < ratio < NEWTON_RANGE
-            power = min(0.5 * (1.0 + len(rows) / redundancy[g]), MAX_NEWTON_POWER) if near else 1.0
+            count = _row_count(rows, weights)
+            power = min(0.5 * (1.0 + count / redundancy[g]), MAX_NEWTON_POWER) if near else 1.0
             new[g] = max(sigmas[g] * ratio ** (0.5 * power), floors.get(g, 0.0))
             estimated[g] = True
         change = max(abs(new[g] / sigmas[g] - 1.0) for g in groups)
@@ -186,7 +207,7 @@ def estimate_components(
     else:
         # the last update was not solved with: solve once more so that the state matches the sigmas
         r, J, cov, state = solve_once(dict(sigmas))
-        redundancy = group_redundancy(J, cov, groups)
+        redundancy = group_redundancy(J, cov, groups, None if row_weights is None else row_weights(state))
     return (
         ComponentEstimate(
             sigmas=sigmas,
@@ -239,3 +260,72 @@ def robust_residual(r: np.ndarray, loss: str, f_scale: float) -> np.ndarray:
 def robust_cost(r: np.ndarray, loss: str, f_scale: float) -> float:
     """``0.5 f_scale^2 sum rho((r / f_scale)^2)``, the cost scipy reports."""
     return float(0.5 * f_scale**2 * np.sum(rho((r / f_scale) ** 2, loss)))
+
+
+@dataclass(frozen=True)
+class FrameWeights:
+    """Outcome of :func:`frame_weights`.
+
+    Attributes
+    ----------
+    weights : ndarray, shape (n,)
+        Robust weight of each frame in ``[0, 1]`` (1: a frame the data do not check).
+    statistic : ndarray, shape (n,)
+        ``u_i = |z_i| / sqrt(k)``, the frame's RMS standardised residual in sigmas of the model; NaN where
+        not checked.
+    scale : float
+        The data's own scale of ``z`` (``mad_sigma`` over all checked frames' components), floored.
+    mad_scale : float
+        That scale before the floor.
+    """
+
+    weights: np.ndarray
+    statistic: np.ndarray
+    scale: float
+    mad_scale: float
+
+
+def frame_weights(
+    z: np.ndarray, loss: str, f_scale: float, *, floor: float, outlier_factor: float
+) -> FrameWeights:
+    """Robust weight of every frame from its standardised residual vector (docs/noise-estimation.md).
+
+    Parameters
+    ----------
+    z : ndarray, shape (n, k)
+        Per frame, ``k`` residual components that are independent standard normals under the model
+        (a frame's decorrelated, standardised residual); a row of NaN is a frame the data do not check.
+    loss : {"linear", "soft_l1", "huber", "cauchy"}
+        The weight function, ``rho'(s)`` of ``s = (u / (f_scale scale))^2`` (scipy's definitions).
+    f_scale : float
+        Where the loss bends, in scales (``u / scale``).
+    floor : float
+        Smallest scale: a set whose frames agree better than the model says is weighed at the model's
+        own scale, not at its (then small) spread.
+    outlier_factor : float
+        A frame beyond ``outlier_factor * f_scale`` scales gets weight 0: a gross error is dropped,
+        not averaged in with a small weight.
+
+    Returns
+    -------
+    FrameWeights
+    """
+    z = np.asarray(z, dtype=float)
+    n, k = z.shape
+    checked = np.all(np.isfinite(z), axis=1)
+    u = np.full(n, np.nan)
+    u[checked] = np.linalg.norm(z[checked], axis=1) / np.sqrt(k)
+    mad = mad_sigma(z[checked]) if checked.any() else float("nan")
+    scale = max(mad, floor) if np.isfinite(mad) else floor
+    w = np.ones(n)
+    if loss == "linear" or not checked.any():
+        return FrameWeights(w, u, scale, mad)
+    s = (u[checked] / (f_scale * scale)) ** 2
+    if loss == "huber":
+        wc = np.where(s <= 1.0, 1.0, 1.0 / np.sqrt(np.maximum(s, 1.0)))
+    elif loss == "soft_l1":
+        wc = 1.0 / np.sqrt(1.0 + s)
+    else:  # cauchy
+        wc = 1.0 / (1.0 + s)
+    w[checked] = np.where(u[checked] > outlier_factor * f_scale * scale, 0.0, wc)
+    return FrameWeights(w, u, scale, mad)

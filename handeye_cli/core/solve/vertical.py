@@ -23,6 +23,7 @@ import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.motions import AxisSpread, relative_motions, rotation_axis_spread, y_from_x
+from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve.kronecker import (
     RANK_RTOL,
     kronecker_from_motions,
@@ -31,7 +32,6 @@ from handeye_cli.core.solve.kronecker import (
     solve_translation,
 )
 from handeye_cli.errors import InputError, UnsolvableError
-from handeye_cli.model import Configuration
 
 #: The common rotation axis may deviate this much from base z and still count as vertical (deg).
 VERTICAL_AXIS_TOL_DEG = 2.0

@@ -22,94 +22,46 @@ order the few frames a driver may publish out of order.
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import heapq
-import io
-import json
 import os
 import shutil
-import struct
 import tempfile
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 from handeye_cli.errors import InputError
+from handeye_cli.io.readers.bag_fields import (  # noqa: F401  (the schema sets are bag.py's names)
+    _DECODE_ERRORS,
+    _RELEVANT,
+    CALIBRATION_SCHEMAS,
+    IMAGE_SCHEMAS,
+    POSE_SCHEMAS,
+    TF_SCHEMAS,
+    _damage_errors,
+    _Decoders,
+    _frame_id,
+    _json_loads,
+    _json_pose_row,
+    _message_stamp,
+    _payload,
+    _Topic,
+    _xyz,
+    _xyzw,
+    transforms_of,
+)
 from handeye_cli.io.readers.base import Recording
 from handeye_cli.io.readers.cameras import camera_from_message, field
 from handeye_cli.io.readers.frames import ImageFrame, format_stamp
 from handeye_cli.io.readers.tf import TfBuilder
 
-#: Schema name -> kind of image: raw pixel rows, or a compressed file.
-IMAGE_SCHEMAS = {
-    "sensor_msgs/msg/Image": "raw",
-    "foxglove.RawImage": "raw",
-    "sensor_msgs/msg/CompressedImage": "compressed",
-    "foxglove.CompressedImage": "compressed",
-}
-CALIBRATION_SCHEMAS = frozenset({"sensor_msgs/msg/CameraInfo", "foxglove.CameraCalibration"})
-POSE_SCHEMAS = frozenset({"geometry_msgs/msg/PoseStamped", "foxglove.PoseInFrame"})
-TF_SCHEMAS = frozenset({"tf2_msgs/msg/TFMessage", "foxglove.FrameTransform", "foxglove.FrameTransforms"})
-_RELEVANT = frozenset(IMAGE_SCHEMAS) | CALIBRATION_SCHEMAS | POSE_SCHEMAS | TF_SCHEMAS
-
 #: Frames held per image topic to restore stamp order (a driver's reordering spans a few frames).
 REORDER_WINDOW = 16
 
 _MAGIC = b"\x89MCAP0\r\n"
-# What decoders raise on bytes that do not fit their schema.
-_DECODE_ERRORS = (ValueError, TypeError, KeyError, IndexError, AttributeError, struct.error)
 
 
-@dataclass(frozen=True)
-class _Topic:
-    schema_name: str  # "" when the channel has no schema
-    schema_encoding: str
-    message_encoding: str
-
-
-def _damage_errors() -> tuple[type[BaseException], ...]:
-    import zstandard
-    from mcap.exceptions import McapError
-
-    # short reads surface as struct.error or EndOfFile (an McapError), bad CRCs and UTF-8 as
-    # ValueError, broken zstd frames as ZstdError and broken lz4 frames as RuntimeError
-    return (McapError, struct.error, ValueError, zstandard.ZstdError, RuntimeError, EOFError)
-
-
-def _stamp_ns(stamp: object) -> int:
-    """Integer ns of a ROS ``Time`` (sec, nanosec), Foxglove JSON time (sec, nsec) or protobuf Timestamp."""
-    return int(field(stamp, "sec", "seconds")) * 1_000_000_000 + int(field(stamp, "nanosec", "nsec", "nanos"))
-
-
-def _message_stamp(message: object) -> int:
-    try:
-        return _stamp_ns(field(field(message, "header"), "stamp"))
-    except KeyError:
-        return _stamp_ns(field(message, "timestamp"))
-
-
-def _frame_id(message: object) -> str:
-    try:
-        return str(field(field(message, "header"), "frame_id"))
-    except KeyError:
-        return str(field(message, "frame_id"))
-
-
-def _xyz(v: object) -> list[float]:
-    return [float(field(v, "x")), float(field(v, "y")), float(field(v, "z"))]
-
-
-def _xyzw(q: object) -> list[float]:
-    return [*_xyz(q), float(field(q, "w"))]
-
-
-def _payload(value: object) -> bytes | object:
-    # JSON carries Foxglove bytes fields in base64; CDR and protobuf decoders give bytes or arrays
-    return base64.b64decode(value) if isinstance(value, str) else value
-
-
-class McapRecording(Recording):
+class McapRecording(_Decoders, Recording):
     """A recording in one or more MCAP files (a split bag's files in order).
 
     Parameters
@@ -153,6 +105,7 @@ class McapRecording(Recording):
         self._files = [self._plain(path) for path in files]
         self._topics: dict[str, _Topic] = {}
         self._schemas: dict[str, object] = {}  # topic -> mcap Schema record
+        self._summaries: dict[Path, object] = {}  # file -> its mcap Summary, when it has a chunk index
         for path in self._files:
             self._scan(path)
         self._decoders: dict[str, Callable[[bytes], object]] = {}
@@ -226,6 +179,8 @@ class McapRecording(Recording):
                 summary = reader.get_summary()
                 if summary is not None:
                     channels, schemas = summary.channels, summary.schemas
+                    if summary.chunk_indexes:
+                        self._summaries[path] = summary
                 else:  # a valid file may omit its summary: read the records once
                     channels, schemas = self._scan_records(path)
             except self._damage as err:
@@ -253,11 +208,20 @@ class McapRecording(Recording):
                     schemas[record.id] = record
         return channels, schemas
 
-    def _messages(self, topic: str) -> Iterator[tuple[int, bytes]]:
-        """``(log_time, data)`` of every message on ``topic``, file after file, in log-time order."""
+    def _messages(self, topic: str | frozenset[str]) -> Iterator[tuple[int, bytes]]:
+        """``(log_time, data)`` of every message on ``topic`` (or topics), file after file, in log-time order.
+
+        Indexed files go through their chunk index (``mcap_index.py``: 30x faster than mcap's
+        ``iter_messages`` on 36,000 pose and tf messages); others through mcap's reader.
+        """
+        topics = frozenset([topic]) if isinstance(topic, str) else topic
         for path in self._files:
+            summary = self._summaries.get(path)
+            if summary is not None:
+                yield from self._indexed(path, summary, topics)
+                continue
             with self._reader(path) as reader:
-                messages = reader.iter_messages(topics=[topic])
+                messages = reader.iter_messages(topics=sorted(topics))
                 while True:
                     # damage surfaces while reading; errors of whoever consumes us must pass untouched
                     try:
@@ -267,6 +231,27 @@ class McapRecording(Recording):
                     except self._damage as err:
                         raise self._corrupt(path, err) from err
                     yield message.log_time, message.data
+
+    def _indexed(self, path: Path, summary: object, topics: frozenset[str]) -> Iterator[tuple[int, bytes]]:
+        from handeye_cli.io.readers.mcap_index import DamagedChunk, indexed_messages
+
+        ids = frozenset(cid for cid, ch in summary.channels.items() if ch.topic in topics)  # type: ignore[attr-defined]
+        if not ids:
+            return
+        try:
+            handle = path.open("rb")
+        except OSError as err:
+            raise InputError(f"{path}: cannot read ({err.strerror or err})") from err
+        with handle:
+            messages = indexed_messages(handle, summary.chunk_indexes, ids)  # type: ignore[attr-defined]
+            while True:
+                try:
+                    log_time, data = next(messages)
+                except StopIteration:
+                    break
+                except (DamagedChunk, *self._damage) as err:
+                    raise self._corrupt(path, err) from err
+                yield log_time, data
 
     def _decoded(self, topic: str) -> Iterator[tuple[int, object]]:
         """``(log_time, message)`` on ``topic``, decoded; InputError naming the topic if a message is not."""
@@ -279,75 +264,6 @@ class McapRecording(Recording):
                     f"{self.source}: topic '{topic}' at log time {format_stamp(log_time)}: message does not "
                     f"decode as {self._topics[topic].schema_name} ({err})"
                 ) from err
-
-    # --- decoding ----------------------------------------------------------------------------
-
-    def _make_decoders(self) -> None:
-        from mcap_ros2.decoder import DecoderFactory
-
-        ros2 = DecoderFactory()
-        protobuf = None
-        for topic, info in sorted(self._topics.items()):
-            where = f"{self.source}: channel '{topic}' ({info.schema_name or 'no schema'})"
-            if info.message_encoding == "json":
-                self._decoders[topic] = json.loads
-            elif info.message_encoding == "cdr":
-                decoder = self._cdr_decoder(ros2, topic, info, where)
-                if decoder is not None:
-                    self._decoders[topic] = decoder
-            elif info.message_encoding == "protobuf" and info.schema_name in _RELEVANT:
-                if protobuf is None:
-                    try:
-                        from mcap_protobuf.decoder import DecoderFactory as ProtobufFactory
-                    except ImportError as err:
-                        raise InputError(
-                            f"{where}: protobuf-encoded Foxglove data needs the package "
-                            "mcap-protobuf-support (pip install mcap-protobuf-support)"
-                        ) from err
-                    protobuf = ProtobufFactory()
-                decoder = protobuf.decoder_for("protobuf", self._schemas.get(topic))
-                if decoder is None:
-                    self.warnings.append(f"{where}: no protobuf schema to decode it with; skipped")
-                else:
-                    self._decoders[topic] = decoder
-            elif info.schema_name in _RELEVANT:
-                self.warnings.append(
-                    f"{where}: message encoding {info.message_encoding!r} is not read; skipped"
-                )
-
-    def _cdr_decoder(self, ros2: object, topic: str, info: _Topic, where: str) -> Callable | None:
-        schema = self._schemas.get(topic)
-        if schema is not None and info.schema_encoding == "ros2msg":
-            try:
-                # the vendored rosidl parser prints its complaints before raising: keep them off stdout
-                with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-                    return ros2.decoder_for("cdr", schema)  # type: ignore[attr-defined]
-            except Exception as err:  # the vendored rosidl parser raises plain Exception subclasses
-                detail = " ".join(str(err).split()) or type(err).__name__
-                self.warnings.append(f"{where}: schema does not parse ({detail}); skipped")
-                return None
-        if info.schema_name not in _RELEVANT:
-            return None  # never read, so an IDL or missing schema does not matter
-        # ros2idl or no schema: the rosbags type store reads the same CDR for the types it knows
-        try:
-            from rosbags.typesys import Stores, get_typestore
-        except ImportError:
-            self.warnings.append(
-                f"{where}: schema encoding {info.schema_encoding or 'none'!r} needs the rosbags package; "
-                "skipped"
-            )
-            return None
-        if self._typestore is None:
-            self._typestore = get_typestore(Stores.ROS2_HUMBLE)
-        store = self._typestore
-        if info.schema_name not in store.types:
-            self.warnings.append(
-                f"{where}: schema encoding {info.schema_encoding or 'none'!r} and a type rosbags does not "
-                "know; skipped"
-            )
-            return None
-        name = info.schema_name
-        return lambda data: store.deserialize_cdr(data, name)
 
     # --- topics and cameras ------------------------------------------------------------------
 
@@ -510,6 +426,11 @@ class McapRecording(Recording):
 
     def _pose_messages(self, topic: str) -> Iterator[tuple[int, str, list, list]]:
         for log_time, message in self._decoded(topic):
+            if type(message) is dict and "header" not in message:
+                row = _json_pose_row(message)  # Foxglove JSON, read directly (a tenth of the time)
+                if row is not None:
+                    yield row
+                    continue
             try:
                 pose = field(message, "pose")
                 yield (
@@ -530,22 +451,8 @@ class McapRecording(Recording):
             schema = self._topics[topic].schema_name
             for log_time, message in self._decoded(topic):
                 try:
-                    transforms = (
-                        [message] if schema == "foxglove.FrameTransform" else field(message, "transforms")
-                    )
-                    for tr in transforms:
-                        if schema == "tf2_msgs/msg/TFMessage":
-                            transform = field(tr, "transform")
-                            stamp, parent = _message_stamp(tr), _frame_id(tr)
-                            t, q = field(transform, "translation"), field(transform, "rotation")
-                        else:
-                            stamp, parent = (
-                                _stamp_ns(field(tr, "timestamp")),
-                                str(field(tr, "parent_frame_id")),
-                            )
-                            t, q = field(tr, "translation"), field(tr, "rotation")
-                        child = str(field(tr, "child_frame_id"))
-                        builder.add(stamp, parent, child, _xyz(t), _xyzw(q), static=static)
+                    for stamp, parent, child, t, q in transforms_of(message, schema):
+                        builder.add(stamp, parent, child, t, q, static=static)
                 except _DECODE_ERRORS as err:
                     raise InputError(
                         f"{self.source}: topic '{topic}' at log time {format_stamp(log_time)}: not a "

@@ -27,6 +27,7 @@ from handeye_cli.errors import InputError
 DISTORTION_MODELS = {
     "plumb_bob": "plumb_bob",
     "rational_polynomial": "rational_polynomial",
+    "thin_prism": "thin_prism",  # OpenCV's 12 coefficients (no ROS name; our OpenCV files and cameras.yaml)
     "equidistant": "equidistant",  # ROS's name for OpenCV's fisheye model
     "kannala_brandt": "equidistant",  # Foxglove's name for the same model
     "fisheye": "equidistant",
@@ -58,6 +59,8 @@ def distortion_model(name: str, dist: np.ndarray, where: str) -> tuple[str, np.n
     if ours == "rational_polynomial" and dist.size > 8 and not np.any(dist[8:]):
         # some drivers publish OpenCV's 14-slot array with the thin-prism/tilt terms zero
         dist = dist[:8]
+    if ours == "thin_prism" and dist.size == 14 and not np.any(dist[12:]):
+        dist = dist[:12]  # OpenCV's 14-slot array, tilt terms zero
     return ours, dist
 
 
@@ -199,7 +202,7 @@ def camera_from_opencv(
             name = (
                 model_node.string()
                 if model_node is not None
-                else {8: "rational_polynomial"}.get(dist.size, "plumb_bob")
+                else {8: "rational_polynomial", 12: "thin_prism"}.get(dist.size, "plumb_bob")
             )
         except cv2.error as err:
             raise InputError(f"{where}: malformed OpenCV FileStorage ({' '.join(str(err).split())})") from err

@@ -1,0 +1,197 @@
+"""`make bench`: every solver's error against the Cramer-Rao bound, per robot family (issue 11).
+
+For each family (6-DOF eye-in-hand and eye-to-hand, 4-DOF eye-to-hand and
+eye-in-hand with the height given to 1 mm, 6-DOF eye-in-hand with 5 % gross
+outliers after `filter`'s RANSAC), 10, 20 and 50 poses and ``BENCH_CRLB_SEEDS``
+seeds (default 20): pose-level Gaussian noise of known sigmas (camera 0.05 deg /
+0.5 mm, robot 0.02 deg / 0.2 mm per axis), the bound of that noise at the true
+geometry (:func:`handeye_cli.core.solve.crlb.cramer_rao_bound`), and for the
+default (`handeye solve`'s own pose-pair path), every linear solver of ours and
+every OpenCV method on the same pairs, the ratio
+
+    median over seeds of |error of X|  /  median over seeds of the median |error| at the bound
+
+(the median norm of a Gaussian of the bound's 3x3 block, sampled), rotation and
+translation. NEES is the default's mean ``e^T C^-1 e / 12`` over seeds (1 is right).
+Run alone: ``python bench/bench_crlb.py``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+NOISE = {
+    "cam_rot_noise_deg": 0.05,
+    "cam_trans_noise_mm": 0.5,
+    "robot_rot_noise_deg": 0.02,
+    "robot_trans_noise_mm": 0.2,
+}
+SIGMAS = {"cam_sigma_deg": 0.05, "cam_sigma_mm": 0.5, "robot_sigma_deg": 0.02, "robot_sigma_mm": 0.2}
+HEIGHT_SIGMA_M = 1e-3
+#: sylvester (augmented Lagrangian + CG) costs 2 s a case here, more than the rest together:
+#: BENCH_CRLB_SYLVESTER=1 adds it.
+OURS = ("kronecker", "tsai", "park", "horaud", "andreff", "daniilidis", "shah", "li") + (
+    ("sylvester",) if os.environ.get("BENCH_CRLB_SYLVESTER") == "1" else ()
+)
+OPENCV = ("tsai", "park", "horaud", "andreff", "daniilidis")
+FAMILIES = (
+    ("6-DOF eye-in-hand", "eye_in_hand", 6, False),
+    ("6-DOF eye-to-hand", "eye_to_hand", 6, False),
+    ("4-DOF eye-to-hand, height given", "eye_to_hand", 4, False),
+    ("4-DOF eye-in-hand, height given", "eye_in_hand", 4, False),
+    ("6-DOF eye-in-hand, 5 % gross outliers, after filter", "eye_in_hand", 6, True),
+)
+
+
+def _x_error(X, X_true) -> tuple[float, float]:
+    from handeye_cli.core import se3
+
+    return float(np.degrees(se3.rotation_distance(X[:3, :3], X_true[:3, :3]))), float(
+        1e3 * np.linalg.norm(X[:3, 3] - X_true[:3, 3])
+    )
+
+
+def _bound_medians(cov: np.ndarray, rng: np.random.Generator) -> tuple[float, float]:
+    """Median norm of X's rotation (deg) and translation (mm) error of a Gaussian of the bound."""
+    out = []
+    for sl, unit in ((slice(0, 3), np.degrees(1.0)), (slice(3, 6), 1e3)):
+        z = rng.multivariate_normal(np.zeros(3), cov[sl, sl], size=4000)
+        out.append(float(unit * np.median(np.linalg.norm(z, axis=1))))
+    return out[0], out[1]
+
+
+def _gross(rng, C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """5 % of the camera poses (at least one) off by 2-5 deg and 10-30 mm in random directions."""
+    from handeye_cli.core import se3
+
+    C = C.copy()
+    n_bad = max(1, round(0.05 * len(C)))
+    bad = rng.choice(len(C), size=n_bad, replace=False)
+    for i in bad:
+        axis = rng.normal(size=3)
+        d = rng.normal(size=3)
+        rot = np.radians(rng.uniform(2, 5)) * axis / np.linalg.norm(axis)
+        C[i] = C[i] @ se3.make_T(se3.matrix_from_rotvec(rot), rng.uniform(0.01, 0.03) * d / np.linalg.norm(d))
+    return C, bad
+
+
+def _default(P, C, cfg, constraint):
+    """`handeye solve` on pose pairs: Kronecker, then the stage's own refinement with its defaults."""
+    from handeye_cli.core.solve import solve
+    from handeye_cli.stages.solve import SolveOptions
+    from handeye_cli.stages.solve_refine import refine_pose_pairs
+
+    start = solve(P, C, cfg, constraints=constraint)
+    arrays = SimpleNamespace(
+        base_T_flange=P, cam_T_target=C, configuration=cfg, cov_cam_T_target=None, indices=list(range(len(P)))
+    )
+    out = refine_pose_pairs(arrays, start, SolveOptions(), constraint)
+    cov = np.zeros((12, 12))
+    cov[:6, :6], cov[6:, 6:] = out["sigmas"][0]["covariance"], out["sigmas"][1]["covariance"]
+    return out["X"], out["Y"], cov
+
+
+def _case(family, n: int, seed: int) -> dict:
+    from handeye_cli.core import se3
+    from handeye_cli.core.filter.ransac import ransac_frames
+    from handeye_cli.core.solve import VerticalConstraint, solve
+    from handeye_cli.core.solve.crlb import cramer_rao_bound
+    from handeye_cli.core.solve.opencv import opencv_hand_eye
+    from handeye_cli.model import Configuration
+    from tests.core.synth import make_scene
+
+    _, cfg_name, dof, outliers = family
+    cfg = Configuration(cfg_name)
+    rng = np.random.default_rng(1000 * n + seed)
+    sc = make_scene(rng, cfg, n=n, dof=dof, **NOISE)
+    truth = make_scene(np.random.default_rng(1000 * n + seed), cfg, n=n, dof=dof)
+    constraint = None
+    if dof == 4:
+        key = "target_height_m" if cfg is Configuration.eye_to_hand else "target_z_in_base_m"
+        value = getattr(sc, key) + HEIGHT_SIGMA_M * rng.normal()
+        constraint = VerticalConstraint(**{key: value, "sigma_m": HEIGHT_SIGMA_M})
+    bound = cramer_rao_bound(
+        truth.base_T_flange,
+        truth.cam_T_target,
+        cfg,
+        truth.X,
+        truth.Y,
+        dof=dof,
+        constraint=constraint,
+        **SIGMAS,
+    )
+    P, C = sc.base_T_flange, sc.cam_T_target
+    if outliers:
+        C, _ = _gross(rng, C)
+        keep = ransac_frames(P, C, cfg, rng=np.random.default_rng(seed), dof=dof).inliers
+        P, C = P[keep], C[keep]
+    row: dict = {"bound": _bound_medians(bound.covariance, rng)}
+    t0 = time.perf_counter()
+    X, Y, cov = _default(P, C, cfg, constraint)
+    row["time_s"] = time.perf_counter() - t0
+    row["default"] = _x_error(X, sc.X)
+    e = np.concatenate(
+        [
+            se3.rotvec_from_matrix(X[:3, :3] @ sc.X[:3, :3].T),
+            X[:3, 3] - sc.X[:3, 3],
+            se3.rotvec_from_matrix(Y[:3, :3] @ sc.Y[:3, :3].T),
+            Y[:3, 3] - sc.Y[:3, 3],
+        ]
+    )
+    row["nees"] = float(e @ np.linalg.solve(cov, e)) / 12.0
+    for m in OURS:
+        try:
+            row[m] = _x_error(solve(P, C, cfg, solver=m, constraints=constraint).X, sc.X)
+        except Exception:  # refused (a 4-DOF robot for a 6-DOF solver): reported as such
+            row[m] = None
+    for m in OPENCV:
+        try:
+            Xo = opencv_hand_eye(P, C, cfg, m)
+            row["cv_" + m] = _x_error(Xo, sc.X) if np.all(np.isfinite(Xo)) else (np.nan, np.nan)
+        except Exception:
+            row["cv_" + m] = (np.nan, np.nan)
+    return row
+
+
+def _ratio(rows: list[dict], key: str) -> str:
+    vals = [r[key] for r in rows]
+    if any(v is None for v in vals):
+        return "refused"
+    err = np.array(vals, dtype=float)
+    if np.any(~np.isfinite(err)):
+        return "NaN"
+    bound = np.median([r["bound"] for r in rows], axis=0)
+    rot, trans = np.median(err, axis=0) / bound
+    return f"{rot:.2f} / {trans:.2f}"
+
+
+def bench_crlb(seeds: int | None = None, sizes=(10, 20, 50)) -> None:
+    seeds = seeds or int(os.environ.get("BENCH_CRLB_SEEDS", "20"))
+    print(f"## Error of X / Cramer-Rao bound (rotation / translation), median over {seeds} seeds")
+    print(
+        "## (camera 0.05 deg / 0.5 mm, robot 0.02 deg / 0.2 mm per axis; default = `handeye solve` on pose pairs)\n"
+    )
+    cols = ["family", "poses", "default", "NEES/12", "default s", *OURS, *(f"OpenCV {m}" for m in OPENCV)]
+    print("| " + " | ".join(cols) + " |")
+    print("|" + "---|" * len(cols))
+    for family in FAMILIES:
+        for n in sizes:
+            rows = [_case(family, n, s) for s in range(seeds)]
+            cells = [family[0], str(n), _ratio(rows, "default"), f"{np.mean([r['nees'] for r in rows]):.2f}"]
+            cells.append(f"{np.median([r['time_s'] for r in rows]):.3f}")
+            cells += [_ratio(rows, m) for m in OURS] + [_ratio(rows, "cv_" + m) for m in OPENCV]
+            print("| " + " | ".join(cells) + " |", flush=True)
+    print()
+
+
+if __name__ == "__main__":
+    bench_crlb()

@@ -1,0 +1,94 @@
+schema: handeye/grasp_targets/1
+configuration: eye_in_hand
+dof: 6
+approach_mm: 50.0
+workspace:
+  box:
+    min_m: [0.2, -0.5, -0.05]
+    max_m: [0.8, 0.5, 0.7]
+  given_by:
+    box: --workspace-box-mm
+uncertainty:
+  method: first order from the 6x6 covariance in the calibration's uncertainty.transforms entry for flange_T_cam
+  object_sigma_mm: 0.0
+targets:
+- object_id: obj00
+  camera_id: cam0
+  stamp_ns: 299127130
+  status: ok
+  x_m: 0.7614802313446047
+  y_m: -0.3117275584110142
+  z_m: 0.02961054929508211
+  sigma_mm: [0.1614266254679958, 0.15620762250383685, 0.14489428404484408]
+  orientation_from: principal_axis
+  base_T_grasp:
+    translation_m: [0.7614802313446047, -0.3117275584110142, 0.02961054929508211]
+    quat_xyzw: [0.8270629197526476, 0.5621093548147243, 0.0, 0.0]
+  base_T_approach:
+    translation_m: [0.7614802313446047, -0.3117275584110142, 0.07961054929508211]
+    quat_xyzw: [0.8270629197526476, 0.5621093548147243, 0.0, 0.0]
+  base_T_flange:
+    translation_m: [0.4626044797549964, -0.19346759334861138, 0.7123913856703968]
+    quat_xyzw: [0.5323618481226612, 0.8300169993268643, 0.030635679713272104, 0.1634750703329368]
+  flange_T_grasp:
+    translation_m: [-0.05617081542985447, 0.05656273780802612, 0.7504314098782073]
+    quat_xyzw: [0.15242477113426603, 0.066553231600873, 0.3872307079314044, 0.9068570644501208]
+- object_id: obj01
+  camera_id: cam0
+  stamp_ns: 299127130
+  status: ok
+  x_m: 0.5844174790261212
+  y_m: -0.11394247045230761
+  z_m: 0.031386350426427234
+  sigma_mm: [0.1618202715078793, 0.1505431343081944, 0.1382772276949825]
+  orientation_from: principal_axis
+  base_T_grasp:
+    translation_m: [0.5844174790261212, -0.11394247045230761, 0.031386350426427234]
+    quat_xyzw: [0.8821009246812166, 0.47106046180564, 0.0, 0.0]
+  base_T_approach:
+    translation_m: [0.5844174790261212, -0.11394247045230761, 0.08138635042642724]
+    quat_xyzw: [0.8821009246812166, 0.47106046180564, 0.0, 0.0]
+  base_T_flange:
+    translation_m: [0.4626044797549964, -0.19346759334861138, 0.7123913856703968]
+    quat_xyzw: [0.5323618481226612, 0.8300169993268643, 0.030635679713272104, 0.1634750703329368]
+  flange_T_grasp:
+    translation_m: [0.18741329816733077, -0.01243593563843104, 0.6705610435788673]
+    quat_xyzw: [0.15863276813647406, 0.04998288072142778, 0.4813841445829909, 0.860585069503445]
+- object_id: obj02
+  camera_id: cam0
+  stamp_ns: 299127130
+  status: ok
+  x_m: 0.5739595275637637
+  y_m: -0.44577054524622944
+  z_m: 0.0309968891272292
+  sigma_mm: [0.1649184057656703, 0.15043136010007693, 0.14398079500130878]
+  orientation_from: principal_axis
+  base_T_grasp:
+    translation_m: [0.5739595275637637, -0.44577054524622944, 0.0309968891272292]
+    quat_xyzw: [0.9654589176459974, 0.2605553268267973, 0.0, 0.0]
+  base_T_approach:
+    translation_m: [0.5739595275637637, -0.44577054524622944, 0.0809968891272292]
+    quat_xyzw: [0.9654589176459974, 0.2605553268267973, 0.0, 0.0]
+  base_T_flange:
+    translation_m: [0.4626044797549964, -0.19346759334861138, 0.7123913856703968]
+    quat_xyzw: [0.5323618481226612, 0.8300169993268643, 0.030635679713272104, 0.1634750703329368]
+  flange_T_grasp:
+    translation_m: [-0.1050955175251429, -0.16477986379374582, 0.7086308734540844]
+    quat_xyzw: [0.16581075400599316, 0.013016810201306902, 0.6626375984701752, 0.730238844215936]
+provenance:
+  tool: handeye 0.1.0
+  command: handeye grasp calibration.yaml objects.yaml --output targets.yaml --workspace-box-mm 200,800,-500,500,-50,700
+  parameters:
+    approach-mm: 50.0
+    current-pose: null
+    workspace: null
+    workspace-cylinder-mm: null
+    workspace-box-mm: 200,800,-500,500,-50,700
+    yaw-range-deg: null
+    flange-z: null
+    dof: null
+    object-sigma-mm: 0.0
+    max-distance-m: 20.0
+  inputs:
+    calibration.yaml: sha256:ab83bea58d618e7e3f77a0a2ed1e8f00d90fa5fa34698ba1b381a2271afc41bb
+    objects.yaml: sha256:b975fc834b11057d19dc51cbd05fe285680384b71069d2030a69aa151e4cf2b9
