@@ -14,12 +14,32 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+import yaml
 
 from tests.cli.conftest import run_cli
-from tests.compare import assert_same_file
+from tests.compare import assert_same_file, assert_same_values
 from tests.golden.regenerate import GOLDEN, ROOT, run_demo, text_outputs
 
 RTOL, ATOL = 1e-6, 1e-9
+#: Counts of an iterative solve's steps: a last-digit difference on another CPU may take one more step
+#: to the same answer (which is compared), so these are not held equal.
+STEP_COUNTS = frozenset({"iterations", "nfev"})
+
+
+def _without_step_counts(doc):
+    if isinstance(doc, dict):
+        return {k: _without_step_counts(v) for k, v in doc.items() if k not in STEP_COUNTS}
+    if isinstance(doc, list):
+        return [_without_step_counts(v) for v in doc]
+    return doc
+
+
+def _assert_same(name: str, golden: bytes, produced: bytes) -> None:
+    if name.endswith(".yaml"):
+        a, b = (_without_step_counts(yaml.safe_load(x)) for x in (golden, produced))
+        assert_same_values(a, b, name, RTOL, ATOL)
+    else:
+        assert_same_file(name, golden, produced, RTOL, ATOL)
 
 
 def _golden() -> dict[str, bytes]:
@@ -33,7 +53,7 @@ def test_the_demo_gives_the_golden_outputs(tmp_path):
     produced, golden = text_outputs(out), _golden()
     assert sorted(produced) == sorted(golden), "the demo writes other files than tests/golden/demo/"
     for name in golden:
-        assert_same_file(name, golden[name], produced[name], RTOL, ATOL)
+        _assert_same(name, golden[name], produced[name])
     plots = sorted(out.rglob("*.png"))
     assert plots, "the demo wrote no plots"
     for png in plots:
@@ -78,9 +98,7 @@ def test_each_stage_from_the_golden_input_gives_the_golden_output(tmp_path, monk
         (tmp_path / output).unlink(missing_ok=True)
         result = run_cli([a.format(sample=SAMPLE) for a in args])
         assert result.exit_code == 0, result.stderr
-        assert_same_file(
-            f"{session}/{output}", (golden / output).read_bytes(), Path(output).read_bytes(), RTOL, ATOL
-        )
+        _assert_same(f"{session}/{output}", (golden / output).read_bytes(), Path(output).read_bytes())
         if output == "calibration.yaml":
             launch = "calibration.launch.py"
-            assert_same_file(f"{session}/{launch}", (golden / launch).read_bytes(), Path(launch).read_bytes())
+            _assert_same(f"{session}/{launch}", (golden / launch).read_bytes(), Path(launch).read_bytes())
