@@ -167,9 +167,9 @@ def test_visp_refinement_down_weights_the_frame_its_chain_cannot_close(visp):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="open (issue 10 item 5): with the robust frame loss (default since 2026-12-17) evaluate refits "
-    "every fold exactly (its linearisation models only the linear bundle); the exact folds spread 1.8 mm "
-    "RMS (jackknife 4.7 mm, the same with --loss linear), 9x the reported 0.53 mm. strict: passes -> remove",
+    reason="open (issue 10 item 5): ViSP's folds re-solved exactly (validate_sets: refit='exact') spread "
+    "1.8 mm RMS (jackknife 4.7 mm, the same with --loss linear), 9x the reported 0.53 mm; the linearised "
+    "folds do not show it. strict: passes -> remove",
 )
 def test_visp_reported_sigma_against_the_leave_one_out_spread(visp):
     """The reported 1-sigma of flange_T_cam within a factor 2 of the folds' jackknife 1-sigma.
