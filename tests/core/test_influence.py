@@ -62,11 +62,11 @@ def _refine(P, C, configuration, X0, Y0, dof):
     )  # fmt: skip
 
 
-def _blocks(P, C, configuration, X, Y, dof):
+def _blocks(P, C, configuration, X, Y, dof, weights=None):
     fn, rows = inf.pose_pair_residuals(C, configuration, CAM_DEG, CAM_MM)
     prior = inf.height_prior(**HEIGHT, base_T_flange0=P[0]) if dof == 4 else None
     sigma = inf.robot_sigma(ROBOT_MM, ROBOT_DEG, dof)
-    return inf.pose_blocks(fn, rows, X, Y, P, sigma, dof=dof, prior_fn=prior)
+    return inf.pose_blocks(fn, rows, X, Y, P, sigma, dof=dof, prior_fn=prior, weights=weights)
 
 
 def _distance(A, B):
@@ -195,15 +195,11 @@ def test_a_pose_weighted_out_of_its_robot_prior_says_nothing_of_theta():
     residual, so its information vanishes; in between, information only shrinks."""
     rng = np.random.default_rng(5)
     X, Y, P, C = _scene(rng, EIH, 8, noise=1.0)
-    fn, rows = inf.pose_pair_residuals(C, EIH, CAM_DEG, CAM_MM)
-    sigma = inf.robot_sigma(ROBOT_MM, ROBOT_DEG, 6)
-    plain = inf.pose_blocks(fn, rows, X, Y, P, sigma, dof=6)
+    plain = _blocks(P, C, EIH, X, Y, 6)
     w = np.ones(8)
-    np.testing.assert_allclose(
-        inf.pose_blocks(fn, rows, X, Y, P, sigma, dof=6, weights=w).information, plain.information, rtol=1e-12
-    )
+    np.testing.assert_allclose(_blocks(P, C, EIH, X, Y, 6, w).information, plain.information, rtol=1e-12)
     w[2], w[5] = 0.0, 0.5
-    weighted = inf.pose_blocks(fn, rows, X, Y, P, sigma, dof=6, weights=w).information
+    weighted = _blocks(P, C, EIH, X, Y, 6, w).information
     scale = np.abs(plain.information[2]).max()
     assert np.abs(weighted[2]).max() < 1e-6 * scale
     np.testing.assert_allclose(weighted[[0, 1, 3, 4, 6, 7]], plain.information[[0, 1, 3, 4, 6, 7]], rtol=1e-9)

@@ -21,6 +21,7 @@ from handeye_cli.io import schema, yaml_codec
 from handeye_cli.io.schema_compile import Unsupported, compile_schema
 
 ROOT = Path(__file__).resolve().parents[2]
+#: every artefact of sample_data/ (each YAML there names its schema; the test fails if one does not)
 SAMPLES = sorted((ROOT / "sample_data").glob("*/*.yaml"))
 SCHEMA_DIR = schema.SCHEMA_DIR.resolve()
 
@@ -65,8 +66,7 @@ def _mutations(doc: dict, rng: np.random.Generator, n: int):
 @pytest.mark.parametrize("path", SAMPLES, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_compiled_predicate_agrees_with_jsonschema(path):
     doc = yaml_codec.load(path.read_bytes(), str(path))
-    if not isinstance(doc, dict) or "schema" not in doc:
-        pytest.skip(f"{path.name} is not an artefact")
+    assert isinstance(doc, dict) and "schema" in doc, f"{path.name} is not an artefact"
     oracle, accepts = _oracle_and_compiled(doc)
     assert accepts(doc) and oracle.is_valid(doc)
     rng = np.random.default_rng(0)

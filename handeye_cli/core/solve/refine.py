@@ -126,15 +126,6 @@ def _covariance(Q: dict, theta: dict) -> np.ndarray:
     return 0.5 * (S + np.swapaxes(S, 1, 2))
 
 
-def _median(a: np.ndarray) -> float:
-    """The median without ``np.median``, which imports ``numpy.ma`` (0.1 s)."""
-    a = np.sort(np.ravel(a))
-    if not a.size:
-        return float("nan")
-    k = a.size // 2
-    return float(a[k] if a.size % 2 else 0.5 * (a[k - 1] + a[k]))
-
-
 def robust_weights(r: np.ndarray, loss: str, f_scale: float) -> tuple[np.ndarray, float]:
     """Per-pose weights from whitened residuals ``r`` (N, k), and the data's scale (from the median norm)."""
     n = r.shape[0]
@@ -146,7 +137,9 @@ def robust_weights(r: np.ndarray, loss: str, f_scale: float) -> tuple[np.ndarray
     # whose median is k (1 - 2 / (9 k))^3 (Wilson-Hilferty).
     k = r.shape[1]
     u = np.linalg.norm(r, axis=1) / np.sqrt(k)
-    scale = _median(u) / (1.0 - 2.0 / (9.0 * k)) ** 1.5
+    from handeye_cli.core.solve.variance import median
+
+    scale = median(u) / (1.0 - 2.0 / (9.0 * k)) ** 1.5
     if not scale > MIN_SIGMA_FRACTION:
         # below the sigmas' floor: the residuals are round-off (noise-free poses), nothing to weigh
         return np.ones(n), scale

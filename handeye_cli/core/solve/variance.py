@@ -233,10 +233,18 @@ def single_thread_blas():
     return threadpool_limits(limits=1, user_api="blas")
 
 
+def median(a: np.ndarray) -> float:
+    """The median (NaN of nothing), without ``np.median``, which imports ``numpy.ma`` (0.1 s at start-up)."""
+    a = np.sort(np.asarray(a, dtype=float).ravel())
+    if not a.size:
+        return float("nan")
+    k = a.size // 2
+    return float(a[k] if a.size % 2 else 0.5 * (a[k - 1] + a[k]))
+
+
 def mad_sigma(r: np.ndarray) -> float:
     """Robust 1-sigma of residuals: 1.4826 times the median absolute value (their centre is 0)."""
-    r = np.asarray(r, dtype=float).ravel()
-    return float(MAD_TO_SIGMA * np.median(np.abs(r))) if r.size else float("nan")
+    return MAD_TO_SIGMA * median(np.abs(np.asarray(r, dtype=float)))
 
 
 def rho(z: np.ndarray, loss: str) -> np.ndarray:
