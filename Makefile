@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    := out
 SEED   := 0
 
-.PHONY: all venv test test-all demo demo-golden lint bench validate sample-data clean
+.PHONY: all venv test test-all demo demo-golden lint typecheck bench validate sample-data clean
 
 all: test
 
@@ -33,6 +33,10 @@ test-all: venv
 lint: venv
 	$(BIN)/ruff check handeye_cli tests bench
 	$(BIN)/ruff format --check handeye_cli tests bench
+
+# mypy with pyproject.toml's [tool.mypy]: the package, strict on core/ (issue 9 item 7).
+typecheck: venv
+	$(BIN)/mypy
 
 bench: venv
 	$(BIN)/python bench/bench.py

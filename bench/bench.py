@@ -11,6 +11,7 @@ import statistics
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -76,8 +77,11 @@ def bench_render() -> None:
     print()
 
 
-def _poses(scenario: str, n: int, seed: int):
-    """Pose-level session from a sample scenario with ``n`` poses: (P, C, truth X, Y, configuration, constraint)."""
+def _poses(scenario: str, n: int, seed: int, covariances: bool = False):
+    """Pose-level session from a sample scenario with ``n`` poses: (pose arrays, truth X, Y, constraints).
+
+    ``covariances``: the arrays carry cam0's PnP covariance per pose (a simulated pose set has none).
+    """
     from handeye_cli.io.artefact import read_artefact
     from handeye_cli.stages import simulate as sim_stage
     from handeye_cli.stages.solve import merged_constraints, pose_arrays
@@ -88,7 +92,25 @@ def _poses(scenario: str, n: int, seed: int):
     ps = sim_stage.poseset_doc(sess, {})
     a = pose_arrays(ps, scenario)
     sc = sess.session.scenario
+    if covariances:
+        a = replace(a, cov_cam_T_target=_pnp_covariances(ps, sc, a.indices))
     return a, sc.X, sc.Y, merged_constraints(ps, None)[0]
+
+
+def _pnp_covariances(ps: dict, scenario, indices) -> np.ndarray:
+    """cam0's PnP covariance per pose as `detect` writes it (core/pnp.py pose_from_corners), (N, 6, 6)."""
+    from handeye_cli.core.pnp import pose_from_corners
+
+    camera = next(c for c in scenario.cameras if c.camera_id == "cam0")
+    frames = {f["index"]: f for f in ps["frames"]}
+    out = []
+    for i in indices:
+        obs = next(o for o in frames[i]["observations"] if o["camera_id"] == "cam0")
+        det = pose_from_corners(
+            np.array(obs["corners_px"]), np.array(obs["point_ids"]), scenario.board, camera
+        )
+        out.append(det.cov_cam_T_target)
+    return np.array(out)
 
 
 def _err(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
@@ -237,7 +259,7 @@ def main() -> None:
     bench_startup()
     bench_solvers()
     bench_4dof()
-    bench_crlb()  # every family's error / Cramer-Rao bound; BENCH_CRLB_SEEDS seeds (default 20)
+    bench_crlb()  # every family's error / Cramer-Rao bound, pose noise and PnP noise; BENCH_CRLB_SEEDS
     bench_plan()
     bench_large()
     bench_evaluate()

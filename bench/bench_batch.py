@@ -34,10 +34,19 @@ def make_archive(root: Path, n_sessions: int) -> None:
         write_artefact(root / f"session_{seed:04d}.yaml", sim_stage.poseset_doc(session, prov))
 
 
-def _timed(args: list[str]) -> tuple[float, int]:
-    start = time.perf_counter()
+def _children_cpu_s() -> float:
+    """CPU seconds of every finished child process so far (with their own children: the pool's workers)."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _timed(args: list[str]) -> tuple[float, int, float]:
+    """Wall time, exit code and CPU time of ``handeye ARGS`` (start-up included)."""
+    cpu, start = _children_cpu_s(), time.perf_counter()
     code = subprocess.run([HANDEYE, *args], capture_output=True).returncode
-    return time.perf_counter() - start, code
+    return time.perf_counter() - start, code, _children_cpu_s() - cpu
 
 
 def bench_batch(n_sessions: int | None = None) -> None:
@@ -51,14 +60,14 @@ def bench_batch(n_sessions: int | None = None) -> None:
         for label, extra in (("1 job", ["-j", "1"]), ("2 jobs", ["-j", "2"])):
             out = tmp_path / label.replace(" ", "_") / "out"
             out.parent.mkdir()
-            wall, code = _timed(["batch", str(tmp_path / "sessions"), "-o", str(out), "-q", *extra])
-            rows.append((label, wall, code, out))
+            wall, code, cpu = _timed(["batch", str(tmp_path / "sessions"), "-o", str(out), "-q", *extra])
+            rows.append((label, wall, code, out, cpu))
         from distributed import LocalCluster
 
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc:
             out = tmp_path / "dask" / "out"
             out.parent.mkdir()
-            wall, code = _timed(
+            wall, code, cpu = _timed(
                 [
                     "batch",
                     str(tmp_path / "sessions"),
@@ -69,16 +78,25 @@ def bench_batch(n_sessions: int | None = None) -> None:
                     lc.scheduler_address,
                 ]
             )
-            rows.append(("Dask LocalCluster, 2 workers", wall, code, out))
+            rows.append(("Dask LocalCluster, 2 workers", wall, code, out, cpu))
         # an unchanged archive: nothing to do
-        wall_again, _ = _timed(["batch", str(tmp_path / "sessions"), "-o", str(rows[0][3]), "-q", "-j", "1"])
+        wall_again, _, cpu_again = _timed(
+            ["batch", str(tmp_path / "sessions"), "-o", str(rows[0][3]), "-q", "-j", "1"]
+        )
         same = len({(r[3] / "summary.yaml").read_bytes() for r in rows}) == 1
     print(f"## handeye batch: {n_sessions} pose sets of {N_POSES} poses (solve + evaluate each, defaults)\n")
     print(f"archive made in {made:.1f} s; the three runs wrote the same summary bytes: {same}\n")
-    print("| run | wall time (s) | sessions/s | exit code |\n|---|---|---|---|")
-    for label, wall, code, _ in rows:
-        print(f"| {label} | {wall:.1f} | {n_sessions / wall:.1f} | {code} |")
-    print(f"| re-run, nothing changed (1 job) | {wall_again:.1f} | | |")
+    # CPU is that of the batch process and its own children: all the work with 1 job; the pool's workers
+    # are children of the forkserver and the Dask workers of the cluster's nannies, so not counted there
+    print(
+        "CPU: of the 1-job run (start-up included); the other runs' workers are not this process's children.\n"
+    )
+    print("| run | wall time (s) | sessions/s | CPU (s) | CPU per session (s) | exit code |")
+    print("|---|---|---|---|---|---|")
+    for label, wall, code, _, cpu in rows:
+        cpu_text = f"{cpu:.1f} | {cpu / n_sessions:.3f}" if label == "1 job" else "- | -"
+        print(f"| {label} | {wall:.1f} | {n_sessions / wall:.2f} | {cpu_text} | {code} |")
+    print(f"| re-run, nothing changed (1 job) | {wall_again:.1f} | | {cpu_again:.1f} | | |")
     print()
 
 

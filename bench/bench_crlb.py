@@ -3,7 +3,7 @@
 For each family (6-DOF eye-in-hand and eye-to-hand, 4-DOF eye-to-hand and
 eye-in-hand with the height given to 1 mm, 6-DOF eye-in-hand with 5 % gross
 outliers after `filter`'s RANSAC), 10, 20 and 50 poses and ``BENCH_CRLB_SEEDS``
-seeds (default 20): pose-level Gaussian noise of known sigmas (camera 0.05 deg /
+seeds (default :data:`SEEDS`): pose-level Gaussian noise of known sigmas (camera 0.05 deg /
 0.5 mm, robot 0.02 deg / 0.2 mm per axis), the bound of that noise at the true
 geometry (:func:`handeye_cli.core.solve.crlb.cramer_rao_bound`), and for the
 default (`handeye solve`'s own pose-pair path), every linear solver of ours and
@@ -12,7 +12,10 @@ every OpenCV method on the same pairs, the ratio
     median over seeds of |error of X|  /  median over seeds of the median |error| at the bound
 
 (the median norm of a Gaussian of the bound's 3x3 block, sampled), rotation and
-translation. NEES is the default's mean ``e^T C^-1 e / 12`` over seeds (1 is right).
+translation. "default, per seed" is the steadier statistic
+``sqrt(mean over seeds of e^T B^-1 e / 3)`` per block, each seed's error in units
+of its own bound ``B`` (1 for an efficient estimator, whatever the geometry of
+each draw). NEES is the default's mean ``e^T C^-1 e / 12`` over seeds (1 is right).
 Run alone: ``python bench/bench_crlb.py``.
 """
 
@@ -29,6 +32,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+#: Seeds per cell. The median statistic of an efficient estimator scatters: above 1.1x in 11 % of cells
+#: at 40 seeds, 3 % at 100 (docs/solvers.md#how-the-bound-is-benchmarked); the per-seed one in 6 % and 0.6 %.
+SEEDS = 100
 NOISE = {
     "cam_rot_noise_deg": 0.05,
     "cam_trans_noise_mm": 0.5,
@@ -148,6 +154,8 @@ def _case(family, n: int, seed: int) -> dict:
         ]
     )
     row["nees"] = float(e @ np.linalg.solve(cov, e)) / 12.0
+    # X's error in units of this seed's own bound, per block: 1 on average for an efficient estimator
+    row["efficiency"] = _efficiency(X, sc.X, bound.covariance)
     for m in OURS:
         try:
             row[m] = _x_error(solve(P, C, cfg, solver=m, constraints=constraint).X, sc.X)
@@ -162,6 +170,12 @@ def _case(family, n: int, seed: int) -> dict:
     return row
 
 
+def _normalised(rows: list[dict]) -> str:
+    """``sqrt(mean over seeds of e^T B^-1 e / 3)`` of the default, rotation / translation (B: the seed's bound)."""
+    rot, trans = np.sqrt(np.mean([r["efficiency"] for r in rows], axis=0))
+    return f"{rot:.2f} / {trans:.2f}"
+
+
 def _ratio(rows: list[dict], key: str) -> str:
     vals = [r[key] for r in rows]
     if any(v is None for v in vals):
@@ -174,23 +188,102 @@ def _ratio(rows: list[dict], key: str) -> str:
     return f"{rot:.2f} / {trans:.2f}"
 
 
+#: Sessions of the sample scenarios through `simulate` (0.3 px corners through PnP, robot 0.2 mm / 0.02 deg).
+#: (e2h_parallel4 is left out: its errors come out at 0.5-0.7x this bound, so the bound's 4-DOF model does
+#: not match that simulation yet; see docs/solvers.md#how-the-bound-is-benchmarked.)
+REALISTIC = (("6-DOF eye-in-hand (sample eih_arm6_stereo)", "eih_arm6_stereo"),)
+#: Seeds per realistic cell (each simulates a session: about 1 s).
+REALISTIC_SEEDS = 40
+
+
+def _efficiency(X, X_true, bound_cov) -> list[float]:
+    from handeye_cli.core import se3
+
+    e = np.r_[se3.rotvec_from_matrix(X[:3, :3] @ X_true[:3, :3].T), X[:3, 3] - X_true[:3, 3]]
+    return [
+        float(e[sl] @ np.linalg.solve(bound_cov[sl, sl], e[sl])) / 3.0 for sl in (slice(0, 3), slice(3, 6))
+    ]
+
+
+def _realistic_case(scenario: str, n: int, seed: int) -> dict:
+    """One simulated session: the default on the bare pose pairs (a table from another tool) and with the pose
+    set's PnP covariances, against the bound of those covariances (a plug-in bound at the measured poses)."""
+    from dataclasses import replace
+
+    from bench import _poses
+    from handeye_cli.core.solve import VerticalConstraint, solve
+    from handeye_cli.core.solve.crlb import cramer_rao_bound
+    from handeye_cli.core.solve.opencv import opencv_hand_eye
+    from handeye_cli.stages.solve import SolveOptions
+    from handeye_cli.stages.solve_refine import refine_pose_pairs
+
+    a, X_true, Y_true, constraints = _poses(scenario, n, seed=seed, covariances=True)
+    dof = 4 if constraints else 6
+    # the height and its sigma, not target_flat: the bound's model has Y's rotation free
+    given = {k: v for k, v in (constraints or {}).items() if k != "target_flat"}
+    constraint = VerticalConstraint(**given) if given else None
+    P, C, cfg = a.base_T_flange, a.cam_T_target, a.configuration
+    bound = cramer_rao_bound(
+        P, C, cfg, X_true, Y_true, robot_sigma_deg=0.02, robot_sigma_mm=0.2,
+        cam_covariances=a.cov_cam_T_target, dof=dof, constraint=constraint,
+    )  # fmt: skip
+    start = solve(P, C, cfg, constraints=constraint)
+    row: dict = {"bound": _bound_medians(bound.covariance, np.random.default_rng(seed))}
+    for key, arrays in (("table", replace(a, cov_cam_T_target=None)), ("covariances", a)):
+        X = refine_pose_pairs(arrays, start, SolveOptions(), constraint)["X"]
+        row[key] = _x_error(X, X_true)
+        row[key + "_eff"] = _efficiency(X, X_true, bound.covariance)
+    row["kronecker"] = _x_error(start.X, X_true)
+    best = []
+    for m in OPENCV:
+        Xo = opencv_hand_eye(P, C, cfg, m)
+        best.append(_x_error(Xo, X_true) if np.all(np.isfinite(Xo)) else (np.inf, np.inf))
+    row["opencv_best"] = min(best)
+    return row
+
+
+def bench_crlb_realistic(seeds: int | None = None, sizes=(10, 20, 50)) -> None:
+    seeds = seeds or int(os.environ.get("BENCH_CRLB_SEEDS", str(REALISTIC_SEEDS)))
+    print(f"## The same with realistic noise: `simulate` sessions, 0.3 px corners through PnP, {seeds} seeds")
+    print(
+        "## (bound: the pose set's PnP covariances; table = pose pairs without them, as from another tool)\n"
+    )
+    cols = ["family", "poses", "default, table", "per seed", "default, with covariances", "per seed"]
+    cols += ["kronecker", "best OpenCV (by rotation)"]
+    print("| " + " | ".join(cols) + " |")
+    print("|" + "---|" * len(cols))
+    for label, scenario in REALISTIC:
+        for n in sizes:
+            rows = [_realistic_case(scenario, n, s) for s in range(seeds)]
+            cells = [label, str(n)]
+            for key in ("table", "covariances"):
+                rot, trans = np.sqrt(np.mean([r[key + "_eff"] for r in rows], axis=0))
+                cells += [_ratio(rows, key), f"{rot:.2f} / {trans:.2f}"]
+            cells += [_ratio(rows, "kronecker"), _ratio(rows, "opencv_best")]
+            print("| " + " | ".join(cells) + " |", flush=True)
+    print()
+
+
 def bench_crlb(seeds: int | None = None, sizes=(10, 20, 50)) -> None:
-    seeds = seeds or int(os.environ.get("BENCH_CRLB_SEEDS", "20"))
+    seeds = seeds or int(os.environ.get("BENCH_CRLB_SEEDS", str(SEEDS)))
     print(f"## Error of X / Cramer-Rao bound (rotation / translation), median over {seeds} seeds")
     print(
         "## (camera 0.05 deg / 0.5 mm, robot 0.02 deg / 0.2 mm per axis; default = `handeye solve` on pose pairs)\n"
     )
-    cols = ["family", "poses", "default", "NEES/12", "default s", *OURS, *(f"OpenCV {m}" for m in OPENCV)]
+    cols = ["family", "poses", "default", "default, per seed", "NEES/12", "default s", *OURS]
+    cols += [f"OpenCV {m}" for m in OPENCV]
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
     for family in FAMILIES:
         for n in sizes:
             rows = [_case(family, n, s) for s in range(seeds)]
-            cells = [family[0], str(n), _ratio(rows, "default"), f"{np.mean([r['nees'] for r in rows]):.2f}"]
+            cells = [family[0], str(n), _ratio(rows, "default"), _normalised(rows)]
+            cells.append(f"{np.mean([r['nees'] for r in rows]):.2f}")
             cells.append(f"{np.median([r['time_s'] for r in rows]):.3f}")
             cells += [_ratio(rows, m) for m in OURS] + [_ratio(rows, "cv_" + m) for m in OPENCV]
             print("| " + " | ".join(cells) + " |", flush=True)
     print()
+    bench_crlb_realistic()
 
 
 if __name__ == "__main__":

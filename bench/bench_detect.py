@@ -2,12 +2,14 @@
 
 The bare loop is ``cv2.findChessboardCorners`` (default flags) + ``cv2.cornerSubPix`` (11x11,
 30 iterations, 0.001) + ``cv2.solvePnP``, decoding included (the recording reader's
-``frame.decode()``), one process, OpenCV held to one thread. ``handeye detect`` is the CLI,
-start-up, decoding, re-indexing, refinement, PnP covariance and writing the artefact included,
-with ``-j 1`` and ``-j 2``. Both are timed by wall clock and by CPU seconds (user + system: on a
-shared machine the CPU time is the steadier figure); corner error is the RMS distance, px, of
-the detected corners from the simulator's true projections (the bare loop's corners are given
-their best-fitting grid order, which the bare loop itself does not know).
+``frame.decode()``), OpenCV held to one thread, on 1 process and on 2 (each the loop over half the
+frames, started together). ``handeye detect`` is the CLI, start-up, reading, decoding,
+re-indexing, refinement, PnP covariance and writing the artefact included, with ``-j 1`` and
+``-j 2``. Everything is timed by wall clock and by CPU seconds (user + system, the CLI's workers
+included: this process becomes the child subreaper on Linux, so the fork server and its workers
+are waited for here; on a shared machine the CPU time is the steadier figure). Corner error is
+the RMS distance, px, of the detected corners from the simulator's true projections (the bare
+loop's corners are given their best-fitting grid order, which the bare loop itself does not know).
 
 Usage: ``python bench/bench_detect.py [--n 200] [--work DIR]``; DIR keeps the rendered recording
 (rendering 200 images at 1280x960 takes minutes) so a second run reuses it. Prints Markdown.
@@ -16,6 +18,8 @@ Usage: ``python bench/bench_detect.py [--n 200] [--work DIR]``; DIR keeps the re
 from __future__ import annotations
 
 import argparse
+import ctypes
+import json
 import os
 import resource
 import subprocess
@@ -66,8 +70,11 @@ def true_corners(truth_path: Path, camera, board) -> list[np.ndarray]:
     ]
 
 
-def bare_loop(rec: Path, board) -> tuple[float, float, list[np.ndarray | None]]:
-    """(wall s, CPU s, corners per frame or None) of the lab loop over the recording's images."""
+def bare_loop(rec: Path, board, part: tuple[int, int] = (0, 1), go=None) -> tuple[float, float, list]:
+    """(wall s, CPU s, corners per frame or None) of the lab loop over the recording's images.
+
+    ``part = (k, m)``: only frames ``k, k + m, ...``; ``go``: called after reading, before timing.
+    """
     import cv2
 
     from handeye_cli.io.readers import open_recording
@@ -79,7 +86,9 @@ def bare_loop(rec: Path, board) -> tuple[float, float, list[np.ndarray | None]]:
     pattern = (board.squares_x - 1, board.squares_y - 1)
     obj = board.object_points().astype(np.float32)
     criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 0.001)
-    frames = list(recording.image_frames())
+    frames = list(recording.image_frames())[part[0] :: part[1]]
+    if go is not None:
+        go()
     out: list[np.ndarray | None] = []
     wall0, cpu0 = time.perf_counter(), time.process_time()
     for frame in frames:
@@ -93,6 +102,51 @@ def bare_loop(rec: Path, board) -> tuple[float, float, list[np.ndarray | None]]:
         cv2.solvePnP(obj, corners, K, dist)
         out.append(corners.reshape(-1, 2).astype(float))
     return time.perf_counter() - wall0, time.process_time() - cpu0, out
+
+
+def bare_loop_processes(rec: Path, jobs: int) -> tuple[float, float, list]:
+    """The bare loop on ``jobs`` processes (``--bare-part``), each over every ``jobs``-th frame.
+
+    Each reads its frames, says so, and waits for the word to go; the wall time runs from that
+    word to the last one's end, the CPU time is the sum of the loops'.
+    """
+    procs = [
+        subprocess.Popen(
+            [sys.executable, __file__, "--bare-part", f"{k}/{jobs}", "--recording", str(rec)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        for k in range(jobs)
+    ]
+    for proc in procs:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
+    t0 = time.perf_counter()
+    for proc in procs:
+        assert proc.stdin is not None
+        proc.stdin.write("go\n")
+        proc.stdin.flush()
+    results = [json.loads(proc.communicate()[0]) for proc in procs]
+    wall = time.perf_counter() - t0
+    corners: list = [None] * sum(len(r["corners"]) for r in results)
+    for k, r in enumerate(results):
+        corners[k::jobs] = [None if c is None else np.asarray(c) for c in r["corners"]]
+    return wall, sum(r["cpu"] for r in results), corners
+
+
+def _bare_part(spec: str, rec: Path) -> None:
+    """Child of ``bare_loop_processes``: its share of the loop, reported as JSON on stdout."""
+    from handeye_cli.convert import board_from_dict
+
+    k, m = (int(x) for x in spec.split("/"))
+
+    def go() -> None:
+        print("ready", flush=True)
+        sys.stdin.readline()
+
+    wall, cpu, corners = bare_loop(rec, board_from_dict(BOARD), (k, m), go)
+    out = [None if c is None else c.tolist() for c in corners]
+    print(json.dumps({"wall": wall, "cpu": cpu, "corners": out}))
 
 
 def in_process(rec: Path, board) -> tuple[float, float, list]:
@@ -114,13 +168,41 @@ def in_process(rec: Path, board) -> tuple[float, float, list]:
     return time.perf_counter() - wall0, time.process_time() - cpu0, out
 
 
+def _become_subreaper() -> bool:
+    """Adopt orphaned descendants (Linux ``PR_SET_CHILD_SUBREAPER``), so their CPU time reaches us."""
+    try:
+        return ctypes.CDLL(None, use_errno=True).prctl(36, 1, 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _children() -> set[int]:
+    """Our child processes' ids (Linux ``/proc``; empty elsewhere)."""
+    pids: set[int] = set()
+    for listing in Path("/proc/self/task").glob("*/children"):
+        pids.update(int(pid) for pid in listing.read_text().split())
+    return pids
+
+
+def _reap_orphans(known: set[int]) -> None:
+    """Wait for the descendants adopted since ``known`` was taken (the CLI's fork server, which
+    waited for its workers), so that their CPU time reaches ``RUSAGE_CHILDREN``; others stay."""
+    for pid in _children() - known:
+        try:
+            os.waitpid(pid, 0)
+        except ChildProcessError:
+            pass
+
+
 def run_cli(rec: Path, board_yaml: Path, out: Path, jobs: int) -> tuple[float, float]:
     """(wall s, CPU s of the CLI and its workers) of one ``handeye detect`` run, start-up included."""
+    known = _children()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     args = [EXE, "detect", str(rec), "--board", str(board_yaml), "-o", str(out), "-j", str(jobs), "-q"]
     subprocess.run(args, check=True)
     wall = time.perf_counter() - t0
+    _reap_orphans(known)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
@@ -131,18 +213,68 @@ def corner_error(found: list[tuple[np.ndarray, np.ndarray] | None], truth: list[
     return len(sq), float(np.sqrt(np.mean(np.concatenate(sq)))) if sq else float("nan")
 
 
+def _measure(rec: Path, board, board_yaml: Path, work: Path, truth, best_order, finders: dict) -> list:
+    """One round of every measurement: rows (name, processes, wall s, CPU s, found, RMS px)."""
+    from handeye_cli.io.artefact import read_artefact
+
+    rows = []
+    wall, cpu, corners = bare_loop(rec, board)
+    rows.append(("bare loop, 1 process", 1, wall, cpu, *corner_error(best_order(corners), truth)))
+    wall, cpu, corners = bare_loop_processes(rec, 2)
+    rows.append(("bare loop, 2 processes", 2, wall, cpu, *corner_error(best_order(corners), truth)))
+    wall, cpu, found = in_process(rec, board)
+    name = "handeye per-frame path in-process (decode + detect_board), 1 process"
+    rows.append((name, 1, wall, cpu, *corner_error(found, truth)))
+    for jobs in (1, 2):
+        out = work / f"det{jobs}.yaml"
+        wall, cpu = run_cli(rec, board_yaml, out, jobs)
+        frames = read_artefact(out, "detections")["frames"]
+        found = [
+            (np.asarray(f["corners_px"]), np.asarray(f["point_ids"])) if f["status"] == "ok" else None
+            for f in frames
+        ]
+        rows.append(
+            (
+                f"handeye detect -j {jobs} (CLI, start-up included)",
+                jobs,
+                wall,
+                cpu,
+                *corner_error(found, truth),
+            )
+        )
+        if jobs == 1:
+            finders.clear()
+            for f in frames:
+                finders[f.get("finder", "-")] = finders.get(f.get("finder", "-"), 0) + 1
+    return rows
+
+
+def _keep_least(best: list, new: list) -> list:
+    """Per row, the least wall and the least CPU time over the rounds (the least disturbed by other load)."""
+    if not best:
+        return new
+    return [(*b[:2], min(b[2], r[2]), min(b[3], r[3]), *r[4:]) for b, r in zip(best, new, strict=True)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=200)
     parser.add_argument("--work", type=Path, default=None)
+    parser.add_argument("--repeat", type=int, default=1, help="rounds; each row keeps its least times")
+    parser.add_argument("--bare-part", default=None, help=argparse.SUPPRESS)  # k/m: a child's share
+    parser.add_argument("--recording", type=Path, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.bare_part:
+        _bare_part(args.bare_part, args.recording)
+        return
     from handeye_cli.convert import board_from_dict
     from handeye_cli.core.reindex import _grid_symmetries
-    from handeye_cli.io.artefact import read_artefact
     from handeye_cli.io.readers import open_recording
     from handeye_cli.io.yaml_codec import dump
 
+    counted = _become_subreaper()
     board = board_from_dict(BOARD)
+    perms = _grid_symmetries(board.object_points()[:, :2])
     with tempfile.TemporaryDirectory() as tmp:
         work = args.work or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
@@ -150,61 +282,59 @@ def main() -> None:
         truth = true_corners(truth_path, open_recording(rec).cameras["cam0"], board)
         board_yaml = work / "board.yaml"
         board_yaml.write_bytes(dump(BOARD))
-        rows = []
-        wall, cpu, corners = bare_loop(rec, board)
-        # the bare loop does not know the target frame: give it its best grid order
-        perms = _grid_symmetries(board.object_points()[:, :2])
-        bare = [
-            None
-            if c is None
-            else min(((c, p) for p in perms), key=lambda cp: np.sum((cp[0] - truth[k][cp[1]]) ** 2))
-            for k, c in enumerate(corners)
-        ]
-        rows.append(
-            (
-                "bare loop (classic + cornerSubPix + solvePnP), 1 process",
-                wall,
-                cpu,
-                *corner_error(bare, truth),
-            )
-        )
-        wall, cpu, found = in_process(rec, board)
-        name = "handeye per-frame path in-process (decode + detect_board), 1 process"
-        rows.append((name, wall, cpu, *corner_error(found, truth)))
-        finders: dict[str, int] = {}
-        for jobs in (1, 2):
-            out = work / f"det{jobs}.yaml"
-            wall, cpu = run_cli(rec, board_yaml, out, jobs)
-            frames = read_artefact(out, "detections")["frames"]
-            found = [
-                (np.asarray(f["corners_px"]), np.asarray(f["point_ids"])) if f["status"] == "ok" else None
-                for f in frames
+
+        def best_order(corners: list) -> list:
+            # the bare loop does not know the target frame: give it its best grid order
+            return [
+                None
+                if c is None
+                else min(((c, p) for p in perms), key=lambda cp: np.sum((cp[0] - truth[k][cp[1]]) ** 2))
+                for k, c in enumerate(corners)
             ]
-            rows.append(
-                (f"handeye detect -j {jobs} (CLI, start-up included)", wall, cpu, *corner_error(found, truth))
-            )
-            if jobs == 1:
-                for f in frames:
-                    finders[f.get("finder", "-")] = finders.get(f.get("finder", "-"), 0) + 1
+
+        rows: list[tuple] = []
+        finders: dict[str, int] = {}
+        for _ in range(args.repeat):
+            rows = _keep_least(rows, _measure(rec, board, board_yaml, work, truth, best_order, finders))
     n = args.n
-    print(f"## detect: {n} simulated chessboard images, 1280x960, {os.cpu_count()} cores (same run)\n")
+    if not counted:
+        rows = [
+            (*row[:3], float("nan"), *row[4:]) if row[0].startswith("handeye detect") else row for row in rows
+        ]
+    rounds = f", least of {args.repeat} rounds" if args.repeat > 1 else ""
+    print(
+        f"## detect: {n} simulated chessboard images, 1280x960, {os.cpu_count()} cores (same run{rounds})\n"
+    )
     print("| what | wall (s) | frames/s | CPU (s) | frames per CPU-s | found | corner RMS vs truth (px) |")
     print("|---|---|---|---|---|---|---|")
-    for name, wall, cpu, n_found, err in rows:
-        if "-j 2" in name:  # its workers are children of the forkserver, which nobody waits for
-            print(f"| {name} | {wall:.2f} | {n / wall:.1f} | n/a | n/a | {n_found}/{n} | {err:.4f} |")
-            continue
+    for name, _, wall, cpu, n_found, err in rows:
         print(
             f"| {name} | {wall:.2f} | {n / wall:.1f} | {cpu:.2f} | {n / cpu:.1f} | {n_found}/{n} | {err:.4f} |"
         )
-    base_wall, base_cpu = rows[0][1], rows[0][2]
+    bare = {jobs: (wall, cpu) for name, jobs, wall, cpu, *_ in rows if name.startswith("bare")}
     print()
-    for name, wall, cpu, *_ in rows[1:]:
-        per_cpu = "" if "-j 2" in name else f", {base_cpu / cpu:.2f}x per CPU-second"
-        print(f"- {name}: throughput {base_wall / wall:.2f}x the bare loop's by wall clock{per_cpu}")
+    for name, jobs, wall, cpu, *_ in rows:
+        if name.startswith("bare"):
+            continue
+        base_wall, base_cpu = bare[jobs]
+        print(
+            f"- {name}: {base_cpu / cpu:.2f}x the bare loop's throughput per CPU-second, "
+            f"{base_wall / wall:.2f}x by wall clock (bare loop on {jobs} process{'es' if jobs > 1 else ''})"
+        )
+    by_name = {name: (wall, cpu) for name, _, wall, cpu, *_ in rows}
+    j1, j2 = (
+        by_name["handeye detect -j 1 (CLI, start-up included)"],
+        by_name["handeye detect -j 2 (CLI, start-up included)"],
+    )
+    print(
+        f"- 2 processes against 1, by wall clock: handeye detect {j1[0] / j2[0]:.2f}x, bare loop "
+        f"{bare[1][0] / bare[2][0]:.2f}x (what the machine gave); CPU-s -j 2 / -j 1: {j2[1] / j1[1]:.2f}"
+    )
     print(
         f"- finders used by handeye detect -j 1: {', '.join(f'{k} {v}' for k, v in sorted(finders.items()))}"
     )
+    if not counted:
+        print("- CPU of the CLI's workers not counted: no child subreaper on this system")
 
 
 if __name__ == "__main__":

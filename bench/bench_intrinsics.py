@@ -64,5 +64,9 @@ def bench_intrinsics(n_views_list=(20, 100), repeat: int = 5) -> None:
         )
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # python bench/bench_intrinsics.py: the repository root for ``tests``
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     bench_intrinsics()

@@ -1,6 +1,7 @@
-"""100,000 pose pairs through `solve` with defaults: wall time and peak memory (issue: bounded pairs).
+"""100,000 pose pairs through `solve` with defaults: wall time, CPU time and peak memory (issue 12).
 
-Each size runs in its own process so that the peak resident memory is that solve's alone.
+Each size runs in its own process so that the peak resident memory is that solve's alone. On a
+machine shared with other work, the CPU column is the one to compare (wall time includes waiting).
 """
 
 from __future__ import annotations
@@ -13,6 +14,9 @@ import resource, sys, time
 import numpy as np
 from handeye_cli.core import se3
 from handeye_cli.core.solve import solve
+from handeye_cli.io.views import PoseSet
+from handeye_cli.model import Configuration
+from handeye_cli.stages.solve import SolveOptions, refine_pose_pairs
 n = int(sys.argv[1])
 rng = np.random.default_rng(0)
 X = se3.make_T(se3.matrix_from_rotvec([0.1, -0.2, 1.5]), [0.04, -0.06, 0.09])
@@ -21,12 +25,15 @@ P = np.tile(np.eye(4), (n, 1, 1))
 P[:, :3, :3] = se3.matrix_from_rotvec(rng.normal(0, 0.5, (n, 3)))
 P[:, :3, 3] = rng.uniform(-0.5, 0.5, (n, 3))
 C = np.linalg.inv(X) @ np.linalg.inv(P) @ Y
-start = time.perf_counter()
+arrays = PoseSet(source="bench", raw={}, configuration=Configuration.eye_in_hand, dof=None,
+                 indices=list(range(n)), base_T_flange=P, cam_T_target=C)
+start, cpu = time.perf_counter(), time.process_time()
 result = solve(P, C, "eye_in_hand")
-wall = time.perf_counter() - start
-err_mm = 1e3 * float(se3.translation_distance(result.X, X))
+refined = refine_pose_pairs(arrays, result, SolveOptions(), None)  # the default refinement, as `solve` runs it
+wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+err_mm = 1e3 * float(se3.translation_distance(refined["X"], X))
 peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(f"| {n} | {result.diagnostics['pairs']} | {wall:.2f} | {peak_mb:.0f} | {err_mm:.1e} |")
+print(f"| {n} | {result.diagnostics['pairs']} | {wall:.2f} | {cpu:.2f} | {peak_mb:.0f} | {err_mm:.1e} |")
 """
 
 
@@ -68,12 +75,23 @@ def bench_cli(n: int) -> None:
         print(f"| handeye solve, {n} pairs (CSV) | {wall:.1f} | {cpu:.1f} | {after.ru_maxrss / 1024:.0f} |")
 
 
+#: One BLAS thread, as the CLI sets it (handeye_cli/cli/app.py): threaded BLAS on these small problems is
+#: several times slower, and would time the thread pool rather than the solve.
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
 def bench_large(sizes=(1_000, 10_000, 100_000), cli_sizes=(100_000,)) -> None:
-    print("## solve (kronecker, defaults) on large noise-free pose sets, one process each\n")
-    print("| poses | pairs | solve time (s) | peak memory (MB) | error (mm) |\n|---|---|---|---|---|")
+    import os
+
+    print("## solve and its default refinement in process, large noise-free pose sets, one process each\n")
+    print("| poses | pairs | wall (s) | CPU (s) | peak memory (MB) | error (mm) |\n|---|---|---|---|---|---|")
     for n in sizes:
         out = subprocess.run(
-            [sys.executable, "-c", PROBE, str(n)], capture_output=True, text=True, check=True
+            [sys.executable, "-c", PROBE, str(n)],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={**os.environ, **ONE_THREAD},
         )
         print(out.stdout.strip())
     print()

@@ -29,8 +29,22 @@ How to read the numbers:
   a 1-sigma by the delete-d jackknife, `sqrt(K - 1) x` the RMS deviation of the K fold
   solutions from the full one. The two should agree within a factor of about 2 (with 8
   poses the jackknife itself is uncertain by about 25 %).
-* **must-hold**: the defaults (refined) must not be farther from the reference than
-  `--no-refine` by more than their own reported sigma (issue 10).
+* **must-hold** (issue 10): the defaults (refined) never give a worse answer than
+  `--no-refine` by more than their reported sigma. Without ground truth, "worse" is judged two
+  ways. **held-out**: each pose is left out and predicted by
+  the rest. Where the set has images, that is the board corners reprojected through the chain
+  from its robot pose (px); else its loop residual (mm). The defaults must predict no worse than
+  `--no-refine`; the table shows defaults / `--no-refine`. **agreement**: the reference, as a
+  perturbation of the defaults' answer, within 3 of their reported sigmas on every axis
+  (`|z| <= 3`). The references are themselves pose-based solves of the same poses, like
+  `--no-refine`, so they agree with it whatever the truth. **within sigma**, the issue's words:
+  no farther from the reference than `--no-refine` by more than the 3D sigma. The check holds
+  when the defaults predict no worse, and they are within sigma or agree with the reference.
+  A reference that neither answer agrees with (both beyond 3 sigmas) cannot tell them apart.
+  Then prediction alone decides.
+* The reported sigma is the corner bundle's (or pose-pair refinement's) covariance as `solve`
+  writes it: in every direction the larger of the model's and a jackknife over frames
+  (docs/noise-estimation.md#honest-uncertainty-the-frame-jackknife); `covariance_from` says which.
 """
 
 
@@ -88,6 +102,11 @@ def render_table(results: list[dict]) -> str:
         sj = f"{_f(sig['trans_norm_mm'] if sig else None)} / {_f(jk['trans_sigma_mm'] if jk else None)}"
         mh = res.get("must_hold")
         mh_text = "-" if mh is None else ("holds" if mh["holds"] else "**FAILS**")
+        if mh is not None and "held_out" in mh:
+            unit = "px" if mh["held_out_measure"] == "reproj_rms_px" else "mm"
+            mh_text += f"; held-out {mh['held_out']:.2f} / {mh['held_out_no_refine']:.2f} {unit}"
+        if mh is not None:
+            mh_text += f"; ref at {mh['z_max']:.1f} sigma"
         nr = _vs(res["no_refine"], k) if "no_refine" in res and k is not None else "-"
         ref_cells = [_vs(ours, k), nr, _vs(park, k)] if k is not None else ["-", "-", "-"]
         rows.append(f"| {s.name} | {kept} | " + " | ".join([*ref_cells, loop, held, sj, mh_text]) + " |")
@@ -186,6 +205,8 @@ def _accuracy(res: dict) -> list[str]:
             f"* reported 1-sigma of `{x}`: translation {_vec(sig['trans_sigma_mm'])} mm (3D {sig['trans_norm_mm']:.2f}), "
             f"rotation {_vec(sig['rot_sigma_deg'], '.3f')} deg (3D {sig['rot_norm_deg']:.3f})"
         )
+        if res["ours"].get("covariance_from"):
+            lines.append(f"  (covariance: {res['ours']['covariance_from']})")
     else:
         lines.append(f"* reported 1-sigma: none ({res['ours'].get('uncertainty_method')})")
     if jk:
@@ -203,10 +224,27 @@ def _accuracy(res: dict) -> list[str]:
             if "rot_excess_deg" in mh
             else ""
         )
+        within = "within" if mh["within_sigma"] else "**not within**"
+        maha = f", Mahalanobis square {mh['mahalanobis2']:.1f} over 6 axes" if "mahalanobis2" in mh else ""
         lines.append(
-            f"* must-hold (defaults vs `--no-refine`, against {mh['reference']}): the defaults are "
-            f"{mh['trans_excess_mm']:+.2f} mm (sigma {mh['trans_sigma_mm']:.2f}){rot} farther: {verdict}"
+            f"* must-hold: {verdict}. Against {mh['reference']}: the reference is at most {mh['z_max']:.2f} of "
+            f"the defaults' sigma from them on any axis (translation {mh['trans_z_max']:.2f}){maha}; "
+            f"the defaults are {mh['trans_excess_mm']:+.2f} mm (sigma {mh['trans_sigma_mm']:.2f}){rot} farther "
+            f"from it than `--no-refine`: {within} their 3D sigma"
+            + (
+                ""
+                if mh["reference_informative"]
+                else f"; `--no-refine` is {mh['no_refine_z_max']:.1f} sigmas from it too, so the reference "
+                "cannot tell the two apart"
+            )
         )
+        if "held_out" in mh:
+            unit = "px reprojection" if mh["held_out_measure"] == "reproj_rms_px" else "mm loop residual"
+            better = "no worse" if mh["predicts_no_worse"] else "**worse**"
+            lines.append(
+                f"* held-out prediction (each pose left out, predicted by the others): defaults "
+                f"{mh['held_out']:.2f}, `--no-refine` {mh['held_out_no_refine']:.2f} {unit}: the defaults predict {better}"
+            )
     return lines
 
 

@@ -9,11 +9,14 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, NoReturn
 
 import typer
 
 from handeye_cli.errors import HandeyeError
+
+if TYPE_CHECKING:
+    from handeye_cli.core.board import BoardSpec
 
 
 def _load_config(ctx: typer.Context, value: Path | None) -> Path | None:
@@ -44,7 +47,7 @@ def _load_config(ctx: typer.Context, value: Path | None) -> Path | None:
     return value
 
 
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     print(f"handeye: {message}", file=sys.stderr)
     raise typer.Exit(2)
 
@@ -236,7 +239,7 @@ def check_command(
     check_paths(inputs, outputs)
 
 
-def read_static_tf(path: Path) -> object:
+def read_static_tf(path: Path) -> dict | list:
     """``--static-tf FILE``: fixed links ``{parent, child, translation_m, quat_xyzw}``, checked now.
 
     The links are checked as they are read (a list, or under ``transforms``; each pose valid),
@@ -248,16 +251,19 @@ def read_static_tf(path: Path) -> object:
     InputError
         Naming the file and the entry that is not a link.
     """
+    from handeye_cli.errors import InputError
     from handeye_cli.io.artefact import read_bytes
     from handeye_cli.io.readers.tf import TfBuilder
     from handeye_cli.io.yaml_codec import load_any
 
     links = load_any(read_bytes(path), str(path))
+    if not isinstance(links, dict | list):
+        raise InputError(f"{path}: expected a list of {{parent, child, translation_m, quat_xyzw}}")
     TfBuilder(str(path)).add_static(links, name=str(path))
     return links
 
 
-def read_board(path: Path) -> object:
+def read_board(path: Path) -> BoardSpec:
     """``--board FILE``: a board spec, or a scenario or recording naming one under ``board:``.
 
     Raises

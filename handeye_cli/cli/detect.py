@@ -45,7 +45,7 @@ def detect(
         Path | None,
         typer.Option(
             help="Board spec YAML (type, squares_x, squares_y, square_mm, ...; at most 10000 squares, "
-            "a sanity limit) [default: ours]."
+            "a sanity limit that max_squares: N in the spec raises) [default: the recording's]."
         ),
     ] = None,
     configuration: Annotated[
@@ -185,7 +185,8 @@ def detect(
                 robot=manifest.get("robot"),
                 progress=advance,
             )
-        write_artefact(output, doc)
+        # built by the stage from checked inputs; tests/cli/test_detect*.py validate its outputs
+        write_artefact(output, doc, check=False)
         log(stage.summary(doc), quiet)
 
 

@@ -187,6 +187,7 @@ def evaluate(
                 links = {
                     k: Path(os.path.relpath(plot_dir / name, md_path.resolve().parent)).as_posix()
                     for k, name in plot_names.items()
+                    if plot_dir is not None  # plot_names is empty without plots
                 }
                 batch.write_bytes(md_path, text.markdown(result.report, links).encode())
         if result.report.get("comparison"):

@@ -77,7 +77,13 @@ def intrinsics(
     coverage: Annotated[
         Path | None, typer.Option(help="PNG of where the corners fell and of the board tilts.")
     ] = None,
-    board: Annotated[Path | None, typer.Option(help="Board spec YAML [default: the recording's].")] = None,
+    board: Annotated[
+        Path | None,
+        typer.Option(
+            help="Board spec YAML (at most 10000 squares, a sanity limit that max_squares: N in the spec "
+            "raises) [default: the recording's]."
+        ),
+    ] = None,
     image_topic: Annotated[
         list[str] | None, typer.Option(help="Image topic, once per camera; cam0 first.")
     ] = None,
@@ -136,7 +142,7 @@ def intrinsics(
         png = camera_files.coverage_png(out.coverage) if coverage is not None else None
         for path, data in files.items():
             atomic_write_bytes(path, data)
-        if png is not None:
+        if png is not None and coverage is not None:
             atomic_write_bytes(coverage, png)
         log(stage.summary(out), quiet)
         log(f"wrote {', '.join(str(p) for p in files)} ({fmt})", quiet)

@@ -23,7 +23,10 @@ def plan(
     ctx: typer.Context,
     scenario: Annotated[
         Path,
-        typer.Argument(help="Scenario YAML (schemas/scenario.v1.json; truth = rough poses) or '-'."),
+        typer.Argument(
+            help="Scenario YAML (schemas/scenario.v1.json; truth = rough poses) or '-'. Its board: at most "
+            "10000 squares, a sanity limit that max_squares: N in the board raises."
+        ),
     ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Plan (.yaml/.mcap) or '-'.")],
     csv: Annotated[

@@ -39,7 +39,11 @@ def _inside(path: Path, folder: Path) -> bool:
 def simulate(
     ctx: typer.Context,
     scenario: Annotated[
-        Path, typer.Argument(help="Scenario YAML (schemas/scenario.v1.json); '-' for stdin.")
+        Path,
+        typer.Argument(
+            help="Scenario YAML (schemas/scenario.v1.json); '-' for stdin. Its board: at most 10000 squares, "
+            "a sanity limit that max_squares: N in the board raises."
+        ),
     ],
     output: Annotated[
         Path,
@@ -103,10 +107,10 @@ def simulate(
         truth = stage.ground_truth_doc(sess, prov)
         objects_doc = stage.objects_doc(sess, prov) if obj_path is not None else None
         # companions: outputs inside the recording folder, written with it (and replaced with it)
-        inside = {}
+        inside: dict[str, bytes] = {}
         with all_or_nothing() as batch:  # all outputs land, or none
             for path, out_doc in ((gt_path, truth), (obj_path, objects_doc)):
-                if out_doc is None:
+                if path is None or out_doc is None:  # no objects file without objects
                     continue
                 if is_folder and _inside(path, output):
                     from handeye_cli.io import schema
@@ -118,16 +122,16 @@ def simulate(
             if emit is Emit.recording:
                 manifest = stage.recording_doc(sess, prov, channels=not is_folder)
                 images = stage.render_images(sess)
-                kwargs = {"companions": inside} if is_folder else {}
-                writer = write_recording_folder if is_folder else write_recording_mcap
-                writer(
-                    output,
-                    manifest=manifest,
-                    cameras=manifest["cameras"],
-                    images=images,
-                    robot_poses=stage.robot_stream(sess),
-                    **kwargs,
-                )
+                cameras, poses = manifest["cameras"], stage.robot_stream(sess)
+                if is_folder:
+                    write_recording_folder(
+                        output, manifest=manifest, cameras=cameras, images=images, robot_poses=poses,
+                        companions=inside,
+                    )  # fmt: skip
+                else:
+                    write_recording_mcap(
+                        output, manifest=manifest, cameras=cameras, images=images, robot_poses=poses
+                    )
             elif emit is Emit.detections:
                 batch.write_artefact(output, stage.detections_doc(sess, prov))
             else:

@@ -31,14 +31,19 @@ from handeye_cli.cli._pose_options import (
 )
 from handeye_cli.model import Configuration
 
-# kept in step with handeye_cli.core.solve.SOLVERS (a test checks), without importing the solvers here
-Solver = StrEnum(
-    "Solver",
-    {
-        n: n
-        for n in ("kronecker", "tsai", "park", "horaud", "andreff", "daniilidis", "shah", "li", "sylvester")
-    },
-)
+
+class Solver(StrEnum):
+    """Kept in step with handeye_cli.core.solve.SOLVERS (a test checks), without importing the solvers here."""
+
+    kronecker = "kronecker"
+    tsai = "tsai"
+    park = "park"
+    horaud = "horaud"
+    andreff = "andreff"
+    daniilidis = "daniilidis"
+    shah = "shah"
+    li = "li"
+    sylvester = "sylvester"
 
 
 class Pairs(StrEnum):
@@ -205,8 +210,9 @@ def solve(
             options=PairOptions.from_params(ctx.params),
             log=lambda message: log(message, quiet),
         )
+        arrays = None  # the pose set's arrays, decoded once for the check and the solve
         if convention_check and doc.get("provenance") is prov:  # a pose-pair table, not checked by filter
-            stage.check_conventions(doc, str(poses), dof)
+            arrays = stage.check_conventions(doc, str(poses), dof, pairs.value)
         options = stage.SolveOptions(
             solver=solver.value,
             dof=dof,
@@ -229,7 +235,7 @@ def solve(
             systematic=systematic.value,
             estimate_noise=estimate_noise,
         )
-        calib = stage.run(doc, source=str(poses), options=options, provenance=prov)
+        calib = stage.run(doc, source=str(poses), options=options, provenance=prov, arrays=arrays)
         stage.check_distances(calib, str(poses), max_distance_m)
         with all_or_nothing() as batch:  # the calibration and its launch file land together, or neither
             batch.write_artefact(output, calib)

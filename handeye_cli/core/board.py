@@ -44,10 +44,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
+from handeye_cli.core.board_kalibr import KALIBR_KEYS, from_kalibr
+from handeye_cli.core.board_kalibr import aprilgrid_kalibr_T_target as aprilgrid_kalibr_T_target  # its home
 from handeye_cli.errors import InputError
 
 BOARD_TYPES = ("chessboard", "charuco", "circles_asymmetric", "aruco_marker", "aruco_grid", "aprilgrid")
@@ -64,8 +66,20 @@ DICTIONARY_SIZES = {
     "DICT_APRILTAG_36h11": 587,
     "DICT_ARUCO_MIP_36h12": 250,
 }
-#: Kalibr's AprilGrid keys (target YAML of ``kalibr_calibrate_cameras``), read by ``from_dict``.
-KALIBR_KEYS = ("target_type", "tagRows", "tagCols", "tagSize", "tagSpacing")
+
+_T = TypeVar("_T")
+
+
+def _filled(value: _T | None) -> _T:
+    """A field ``__post_init__`` has filled or checked: margin, border bits, a marker board's marker and
+    dictionary (the dataclass keeps them optional, as a spec may leave them out)."""
+    assert value is not None
+    return value
+
+
+#: Sanity limit on ``squares_x * squares_y`` (issue 12): 100 x 100 is already a large print; a spec that
+#: means more sets ``max_squares`` (a million squares would take minutes and gigabytes to render).
+MAX_SQUARES = 10_000
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -103,13 +117,16 @@ class BoardSpec:
         ChArUco layout of OpenCV < 4.6 for even row counts.
     margin_mm : float or None
         White border around the pattern on the plate, mm; default one square.
+    max_squares : int
+        Sanity limit on ``squares_x * squares_y`` (``MAX_SQUARES``, 10000 by
+        default): a larger board is refused unless its spec raises this.
 
     Raises
     ------
     InputError
         On unknown types or dictionaries, non-positive sizes, markers not
-        smaller than the squares, or square chessboards (ambiguous under a
-        quarter turn).
+        smaller than the squares, more than ``max_squares`` squares, or square
+        chessboards (ambiguous under a quarter turn).
     """
 
     type: str  # one of BOARD_TYPES
@@ -122,6 +139,7 @@ class BoardSpec:
     legacy_pattern: bool = False  # pre-4.6 ChArUco layout for even row counts
     margin_mm: float | None = None  # white border around the pattern, mm; default one square
     marker_border_bits: int | None = None  # marker black border, bits; default 1 (AprilGrid 2)
+    max_squares: int = MAX_SQUARES  # sanity limit on squares_x * squares_y (issue 12); raise it to allow more
 
     def __post_init__(self) -> None:
         if self.type not in BOARD_TYPES:
@@ -145,7 +163,7 @@ class BoardSpec:
             object.__setattr__(self, "marker_border_bits", 2 if self.type == "aprilgrid" else 1)
         if self.type == "aprilgrid" and self.dictionary is None:
             object.__setattr__(self, "dictionary", "DICT_APRILTAG_36h11")
-        for key in ("squares_x", "squares_y", "first_marker_id", "marker_border_bits"):
+        for key in ("squares_x", "squares_y", "first_marker_id", "marker_border_bits", "max_squares"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int | np.integer):
                 raise InputError(f"{name}: {key} must be an integer, got {value!r}")
@@ -175,11 +193,16 @@ class BoardSpec:
     def _check_ranges(self, name: str) -> None:
         if self.square_mm <= 0:
             raise InputError(f"{name}: square_mm must be positive, got {self.square_mm}")
-        if self.margin_mm < 0:
+        if _filled(self.margin_mm) < 0:
             raise InputError(f"{name}: margin_mm must not be negative, got {self.margin_mm}")
-        if self.squares_x * self.squares_y > 10_000:  # sanity limit (issue 12): 100x100 is a large board
-            raise InputError(f"{name}: {self.squares_x}x{self.squares_y} squares: at most 10000 squares")
-        if not 1 <= self.marker_border_bits <= 4:
+        if self.max_squares < 1:
+            raise InputError(f"{name}: max_squares must be positive, got {self.max_squares}")
+        if self.squares_x * self.squares_y > self.max_squares:
+            raise InputError(
+                f"{name}: {self.squares_x}x{self.squares_y} squares: at most {self.max_squares} squares "
+                f"(a sanity limit; max_squares: {self.squares_x * self.squares_y} in the board spec allows it)"
+            )
+        if not 1 <= _filled(self.marker_border_bits) <= 4:
             raise InputError(f"{name}: marker_border_bits must be 1..4, got {self.marker_border_bits}")
 
     def _check_chessboard(self, name: str) -> None:
@@ -208,7 +231,7 @@ class BoardSpec:
             raise InputError(f"{name}: marker_mm is required")
 
     def _check_ids_fit(self, name: str, n_markers: int) -> None:
-        size = DICTIONARY_SIZES[self.dictionary]
+        size = DICTIONARY_SIZES[_filled(self.dictionary)]
         if self.first_marker_id < 0 or self.first_marker_id + n_markers > size:
             raise InputError(
                 f"{name}: markers {self.first_marker_id}..{self.first_marker_id + n_markers - 1} "
@@ -220,7 +243,7 @@ class BoardSpec:
         if self.squares_x < 2 or self.squares_y < 2:
             raise InputError(f"{name}: {self.squares_x}x{self.squares_y} squares; need at least 2 each way")
         self._check_dictionary(name)
-        if not 0 < self.marker_mm < self.square_mm:
+        if not 0 < _filled(self.marker_mm) < self.square_mm:
             raise InputError(
                 f"{name}: marker_mm {self.marker_mm:g} must be positive and smaller than square_mm "
                 f"{self.square_mm:g}"
@@ -233,7 +256,7 @@ class BoardSpec:
         if self.squares_x < 1 or self.squares_y < 1:
             raise InputError(f"{name}: {self.squares_x}x{self.squares_y} markers; need at least 1 each way")
         self._check_dictionary(name)
-        if not 0 < self.marker_mm <= self.square_mm or (
+        if not 0 < _filled(self.marker_mm) <= self.square_mm or (
             self.type != "aruco_marker" and self.marker_mm == self.square_mm
         ):
             raise InputError(
@@ -257,7 +280,7 @@ class BoardSpec:
                 f"symmetric under a half turn; use an odd number of rows (e.g. {self.squares_x}x"
                 f"{self.squares_y + 1})"
             )
-        if not 0 < self.marker_mm < self.square_mm:
+        if not 0 < _filled(self.marker_mm) < self.square_mm:
             raise InputError(
                 f"{name}: circle diameter marker_mm {self.marker_mm:g} must be positive and smaller "
                 f"than the spacing square_mm {self.square_mm:g}"
@@ -273,7 +296,7 @@ class BoardSpec:
             On unknown or missing keys, or invalid values.
         """
         if any(k in d for k in KALIBR_KEYS):
-            d = _from_kalibr(d)
+            d = from_kalibr(d)
         known = [f.name for f in fields(cls)]
         unknown = sorted(set(d) - set(known))
         if unknown:
@@ -286,16 +309,30 @@ class BoardSpec:
         return cls(**{k: v for k, v in d.items() if v is not None})
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-type mapping in field order, without ``None`` values or a default border width."""
+        """Plain-type mapping in field order, without ``None`` values, a default border width or limit."""
         out = {k: v for k, v in asdict(self).items() if v is not None}
         if out["marker_border_bits"] == (2 if self.type == "aprilgrid" else 1):
             del out["marker_border_bits"]
+        if out["max_squares"] == MAX_SQUARES:
+            del out["max_squares"]
         return out
 
     @property
     def square_m(self) -> float:
         """Square side (circle grid: row spacing), metres."""
         return self.square_mm / 1000.0
+
+    @property
+    def border_bits(self) -> int:
+        """``marker_border_bits`` as ``__post_init__`` filled it in: 1 (OpenCV's), 2 for an AprilGrid."""
+        return _filled(self.marker_border_bits)
+
+    @property
+    def marker_m(self) -> float:
+        """Marker side (circle grid: circle diameter), metres; boards with markers or circles only."""
+        if self.marker_mm is None:
+            raise InputError(f"board ({self.type}): has no markers or circles")
+        return self.marker_mm / 1000.0
 
     def object_points(self) -> np.ndarray:
         """Board points in the target frame (module docstring), ordered by id.
@@ -309,7 +346,7 @@ class BoardSpec:
         s = self.square_m
         if self.type in MARKER_BOARDS:
             col, row = self.marker_cells()
-            corner = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]) * (self.marker_mm / 1000.0)
+            corner = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]) * self.marker_m
             xy = (np.column_stack([col, row]) * s)[:, None, :] + corner[None]
             return np.column_stack([xy.reshape(-1, 2), np.zeros(4 * col.size)])
         if self.type == "circles_asymmetric":
@@ -369,7 +406,7 @@ class BoardSpec:
         centre = (xy.min(axis=0) + xy.max(axis=0)) / 2
         turned = 2 * centre - xy
         d = np.linalg.norm(turned[:, None, :] - xy[None, :, :], axis=-1)
-        perm = np.argmin(d, axis=1)
+        perm: np.ndarray = np.argmin(d, axis=1)
         assert np.all(d[np.arange(len(xy)), perm] < 1e-9) and np.unique(perm).size == len(xy)
         return perm
 
@@ -385,10 +422,10 @@ class BoardSpec:
         """Extent of the printed pattern without the margin, target frame, metres."""
         s = self.square_m
         if self.type == "circles_asymmetric":
-            r = self.marker_mm / 2000.0
+            r = self.marker_m / 2
             return (-r, -r, (2 * self.squares_x - 1) * s + r, (self.squares_y - 1) * s + r)
         if self.type in MARKER_BOARDS:
-            L = self.marker_mm / 1000.0
+            L = self.marker_m
             w, h = (self.squares_x - 1) * s + L, (self.squares_y - 1) * s + L
             g = s - L if self.type == "aprilgrid" else 0.0  # Kalibr's corner squares lie outside
             return (-g, -g, w + g, h + g)
@@ -396,7 +433,7 @@ class BoardSpec:
 
     def plate_extent_m(self) -> tuple[float, float, float, float]:
         """Printed plate including the margin, ``(xmin, ymin, xmax, ymax)`` in the target frame, metres."""
-        m = self.margin_mm / 1000.0
+        m = _filled(self.margin_mm) / 1000.0
         xmin, ymin, xmax, ymax = self._pattern_extent_m()
         return (xmin - m, ymin - m, xmax + m, ymax + m)
 
@@ -412,10 +449,10 @@ class BoardSpec:
             raise InputError(f"board ({self.type}): not a charuco board")
         import cv2
 
-        dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.dictionary))
+        dictionary = self.opencv_dictionary()
         ids = self.first_marker_id + np.arange(self.squares_x * self.squares_y // 2, dtype=np.int32)
         board = cv2.aruco.CharucoBoard(
-            (self.squares_x, self.squares_y), self.square_m, self.marker_mm / 1000.0, dictionary, ids
+            (self.squares_x, self.squares_y), self.square_m, self.marker_m, dictionary, ids
         )
         board.setLegacyPattern(self.legacy_pattern)
         return board
@@ -424,7 +461,7 @@ class BoardSpec:
         """The ``cv2.aruco.Dictionary`` of the markers (ChArUco, marker boards)."""
         import cv2
 
-        return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.dictionary))
+        return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, _filled(self.dictionary)))
 
     def opencv_board(self) -> Any:
         """A ``cv2.aruco.Board`` of the markers in the target frame (marker boards; ChArUco's own)."""
@@ -449,35 +486,3 @@ class BoardSpec:
         from handeye_cli.core.board_print import render_texture
 
         return render_texture(self, px_per_mm)
-
-
-def aprilgrid_kalibr_T_target(board: BoardSpec) -> np.ndarray:
-    """Our target frame in Kalibr's AprilGrid frame (origin bottom-left of tag 0, y up, z out), (4, 4)."""
-    if board.type != "aprilgrid":
-        raise InputError(f"board ({board.type}): not an aprilgrid")
-    top = (board.squares_y - 1) * board.square_m + board.marker_mm / 1000.0
-    return np.array([[1.0, 0, 0, 0], [0, -1.0, 0, top], [0, 0, -1.0, 0], [0, 0, 0, 1.0]])
-
-
-def _from_kalibr(d: dict[str, Any]) -> dict[str, Any]:
-    """Our keys from Kalibr's AprilGrid target YAML (``target_type: aprilgrid``, metres, spacing ratio)."""
-    if d.get("target_type", "aprilgrid") != "aprilgrid":
-        raise InputError(
-            f"board: Kalibr target_type {d.get('target_type')!r} is not supported (aprilgrid is)"
-        )
-    missing = [k for k in ("tagRows", "tagCols", "tagSize", "tagSpacing") if d.get(k) is None]
-    if missing:
-        raise InputError(f"board: Kalibr aprilgrid is missing {missing[0]!r}")
-    try:
-        size_mm, ratio = float(d["tagSize"]) * 1000.0, float(d["tagSpacing"])
-    except (TypeError, ValueError) as err:
-        raise InputError("board: Kalibr tagSize and tagSpacing must be numbers") from err
-    out = {k: v for k, v in d.items() if k not in KALIBR_KEYS}
-    out.update(
-        type="aprilgrid",
-        squares_x=d["tagCols"],
-        squares_y=d["tagRows"],
-        marker_mm=size_mm,
-        square_mm=size_mm * (1.0 + ratio),
-    )
-    return out

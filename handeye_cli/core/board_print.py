@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from handeye_cli.core.board import MARKER_BOARDS, BoardSpec
+from handeye_cli.core.board import MARKER_BOARDS, BoardSpec, _filled
 from handeye_cli.errors import InputError
 
 
@@ -78,18 +78,19 @@ def _black_squares(self: BoardSpec) -> np.ndarray:
     """Which squares print black, shape (squares_y, squares_x) indexed [row, column]."""
     if self.type == "chessboard":
         j, i = np.indices((self.squares_y, self.squares_x))
-        return (i + j) % 2 == 0
+        black: np.ndarray = (i + j) % 2 == 0
+        return black
     # ChArUco: OpenCV's own layout, so that legacy and current patterns both match its detector.
     black = np.ones((self.squares_y, self.squares_x), dtype=bool)
-    for i, j, _ in _marker_squares(self):
-        black[j, i] = False
+    for column, row, _ in _marker_squares(self):
+        black[row, column] = False
     return black
 
 
 def _marker_squares(self: BoardSpec) -> list[tuple[int, int, int]]:
     """``(column, row, marker id)`` of every ChArUco marker, from OpenCV's board layout."""
     board = self.opencv_charuco_board()
-    inset = (self.square_mm - self.marker_mm) / 2000.0
+    inset = (self.square_mm - _filled(self.marker_mm)) / 2000.0
     out = []
     for corners, marker_id in zip(board.getObjPoints(), board.getIds().ravel(), strict=True):
         x0, y0 = corners[0][0], corners[0][1]
@@ -99,7 +100,7 @@ def _marker_squares(self: BoardSpec) -> list[tuple[int, int, int]]:
 
 def _draw_markers(self: BoardSpec, image: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
     """Paint the ChArUco markers (``_marker_squares``), centred in their squares."""
-    inset = (self.square_m - self.marker_mm / 1000.0) / 2
+    inset = (self.square_m - self.marker_m) / 2
     placed = [(i * self.square_m + inset, j * self.square_m + inset, m) for i, j, m in _marker_squares(self)]
     _paint_markers(self, image, x, y, placed)
 
@@ -116,9 +117,9 @@ def _paint_markers(
     import cv2
 
     dictionary = self.opencv_dictionary()
-    border = self.marker_border_bits
+    border = self.border_bits
     cells = dictionary.markerSize + 2 * border
-    marker_m = self.marker_mm / 1000.0
+    marker_m = self.marker_m
     for x0, y0, marker_id in placed:
         # One pixel per bit cell, looked up below at each texture pixel's centre.
         bits = cv2.aruco.generateImageMarker(dictionary, int(marker_id), cells, borderBits=border)
@@ -131,7 +132,7 @@ def _paint_markers(
 
 def _draw_marker_board(self: BoardSpec, image: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
     """A single marker, a GridBoard, or Kalibr's AprilGrid with a black square at every tag corner."""
-    s, L = self.square_m, self.marker_mm / 1000.0
+    s, L = self.square_m, self.marker_m
     col, row = self.marker_cells()
     ids = self.marker_ids()
     _paint_markers(self, image, x, y, [(c * s, r * s, m) for c, r, m in zip(col, row, ids, strict=True)])
@@ -147,7 +148,7 @@ def _draw_marker_board(self: BoardSpec, image: np.ndarray, x: np.ndarray, y: np.
 
 def _draw_circles(self: BoardSpec, image: np.ndarray, x: np.ndarray, y: np.ndarray, px_per_m: float) -> None:
     """Paint anti-aliased black circles (grey level from the signed edge distance, one pixel wide)."""
-    r = self.marker_mm / 2000.0
+    r = self.marker_m / 2
     for cx, cy, _ in self.object_points():
         col = np.flatnonzero(np.abs(x - cx) <= r + 1 / px_per_m)
         row = np.flatnonzero(np.abs(y - cy) <= r + 1 / px_per_m)

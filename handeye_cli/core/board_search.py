@@ -42,8 +42,8 @@ def describe_found(images: list[np.ndarray], board: BoardSpec) -> str | None:
     images = [normalise_image(img) for img in images[:MAX_IMAGES]]
     if not images:
         return None
-    boards: Counter = Counter()
-    markers: dict[str, list] = {}
+    boards: Counter[tuple[int, int]] = Counter()
+    markers: dict[str, list[np.ndarray]] = {}
     for grey in images:
         found, corners, meta = cv2.findChessboardCornersSBWithMeta(
             grey, (3, 3), cv2.CALIB_CB_LARGER | cv2.CALIB_CB_NORMALIZE_IMAGE

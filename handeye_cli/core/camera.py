@@ -170,6 +170,31 @@ class CameraModel:
             y * g + p1 * (r2 + 2 * y * y) + 2 * p2 * xy + r2 * (s3 + s4 * r2),
         )
 
+    def _distort_pinhole_jacobian(
+        self, x: np.ndarray, y: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(xd, yd, j_xx, j_xy, j_yx, j_yy)``: :meth:`_distort_pinhole` and its derivative
+        ``d(xd, yd) / d(x, y)`` (analytic; used by the Newton inversion and :func:`projection_jacobian`)."""
+        k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = self._pinhole_coeffs
+        r2 = x * x + y * y
+        num = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        den = 1 + r2 * (k4 + r2 * (k5 + r2 * k6))
+        g = num / den
+        # dg/d(r2) by the quotient rule; d(r2)/dx = 2x.
+        dg = ((k1 + r2 * (2 * k2 + 3 * k3 * r2)) * den - num * (k4 + r2 * (2 * k5 + 3 * k6 * r2))) / (
+            den * den
+        )
+        xy = x * y
+        xd = x * g + 2 * p1 * xy + p2 * (r2 + 2 * x * x) + r2 * (s1 + s2 * r2)
+        yd = y * g + p1 * (r2 + 2 * y * y) + 2 * p2 * xy + r2 * (s3 + s4 * r2)
+        # thin prism: d(s1 r2 + s2 r2^2)/dx = 2 x (s1 + 2 s2 r2), likewise for y and s3, s4
+        tx, ty = 2 * (s1 + 2 * s2 * r2), 2 * (s3 + 2 * s4 * r2)
+        j_xx = g + 2 * x * x * dg + 2 * p1 * y + 6 * p2 * x + tx * x
+        j_xy = 2 * xy * dg + 2 * p1 * x + 2 * p2 * y + tx * y
+        j_yx = 2 * xy * dg + 2 * p1 * x + 2 * p2 * y + ty * x
+        j_yy = g + 2 * y * y * dg + 6 * p1 * y + 2 * p2 * x + ty * y
+        return xd, yd, j_xx, j_xy, j_yx, j_yy
+
     def _distort_equidistant(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distorted normalised coordinates of points ``(N, 3)`` under the fisheye model."""
         k1, k2, k3, k4 = self.dist
@@ -211,7 +236,6 @@ class CameraModel:
 
     def _undistort_pinhole(self, xd: np.ndarray, yd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Solve ``distort(x, y) = (xd, yd)`` by 2-D Newton with the analytic Jacobian."""
-        k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = self._pinhole_coeffs
         x = xd.copy()
         y = yd.copy()
         # Jacobian determinant at the last iterate: a root with det <= 0 lies on the folded
@@ -221,23 +245,9 @@ class CameraModel:
         active = np.arange(x.size)
         for _ in range(_NEWTON_MAX_ITER):
             xa, ya = x[active], y[active]
-            r2 = xa * xa + ya * ya
-            num = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
-            den = 1 + r2 * (k4 + r2 * (k5 + r2 * k6))
-            g = num / den
-            # dg/d(r2) by the quotient rule; d(r2)/dx = 2x.
-            dg = ((k1 + r2 * (2 * k2 + 3 * k3 * r2)) * den - num * (k4 + r2 * (2 * k5 + 3 * k6 * r2))) / (
-                den * den
-            )
-            xy = xa * ya
-            fx = xa * g + 2 * p1 * xy + p2 * (r2 + 2 * xa * xa) + r2 * (s1 + s2 * r2) - xd[active]
-            fy = ya * g + p1 * (r2 + 2 * ya * ya) + 2 * p2 * xy + r2 * (s3 + s4 * r2) - yd[active]
-            # thin prism: d(s1 r2 + s2 r2^2)/dx = 2 x (s1 + 2 s2 r2), likewise for y and s3, s4
-            tx, ty = 2 * (s1 + 2 * s2 * r2), 2 * (s3 + 2 * s4 * r2)
-            j_xx = g + 2 * xa * xa * dg + 2 * p1 * ya + 6 * p2 * xa + tx * xa
-            j_xy = 2 * xy * dg + 2 * p1 * xa + 2 * p2 * ya + tx * ya
-            j_yx = 2 * xy * dg + 2 * p1 * xa + 2 * p2 * ya + ty * xa
-            j_yy = g + 2 * ya * ya * dg + 6 * p1 * ya + 2 * p2 * xa + ty * ya
+            fx, fy, j_xx, j_xy, j_yx, j_yy = self._distort_pinhole_jacobian(xa, ya)
+            fx = fx - xd[active]
+            fy = fy - yd[active]
             det = j_xx * j_yy - j_xy * j_yx
             det_at_root[active] = det
             x[active] = xa - (j_yy * fx - j_xy * fy) / det
@@ -328,7 +338,7 @@ class CameraModel:
         uv = self.project(p)
         angle = np.arctan2(np.hypot(p[:, 0], p[:, 1]), p[:, 2])
         with np.errstate(invalid="ignore"):
-            return (
+            visible: np.ndarray = (
                 (p[:, 2] > 0)
                 & (angle <= self._max_field_angle)
                 & (uv[:, 0] >= margin_px - 0.5)
@@ -336,3 +346,50 @@ class CameraModel:
                 & (uv[:, 1] >= margin_px - 0.5)
                 & (uv[:, 1] <= self.height_px - 0.5 - margin_px)
             )
+        return visible
+
+
+def projection_jacobian(camera: CameraModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels ``camera.project(q)`` (N, 2) and their derivative in the camera-frame point, (N, 2, 3) px/m."""
+    q = np.asarray(q, dtype=float).reshape(-1, 3)
+    X, Y, Z = q[:, 0], q[:, 1], q[:, 2]
+    fx, fy, cx, cy = camera.K[0, 0], camera.K[1, 1], camera.K[0, 2], camera.K[1, 2]
+    D = np.empty((q.shape[0], 2, 3))  # d(xd, yd) / dq
+    if camera.distortion_model == "equidistant":
+        k1, k2, k3, k4 = camera.dist
+        rho_ = np.hypot(X, Y)
+        theta = np.arctan2(rho_, Z)
+        t2 = theta * theta
+        theta_d = theta * (1 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))))
+        dtheta_d = 1 + t2 * (3 * k1 + t2 * (5 * k2 + t2 * (7 * k3 + 9 * k4 * t2)))
+        axis = rho_ <= 1e-12 * np.abs(Z)
+        safe = np.where(axis, 1.0, rho_)
+        scale = np.where(axis, 1.0 / Z, theta_d / safe)
+        xd, yd = X * scale, Y * scale
+        # theta = atan2(rho, Z): d theta = (Z d rho - rho dZ) / (rho^2 + Z^2), d rho = (X dX + Y dY) / rho
+        r2z2 = rho_**2 + Z**2
+        drho = np.stack([X / safe, Y / safe, np.zeros_like(X)], -1)
+        dtheta = (Z[:, None] * drho - rho_[:, None] * np.array([0.0, 0.0, 1.0])) / r2z2[:, None]
+        dscale = (dtheta_d[:, None] * dtheta * safe[:, None] - theta_d[:, None] * drho) / (safe**2)[:, None]
+        D[:, 0] = X[:, None] * dscale
+        D[:, 1] = Y[:, None] * dscale
+        D[:, 0, 0] += scale
+        D[:, 1, 1] += scale
+        if np.any(axis):  # on the optical axis the fisheye is the pinhole to first order
+            iz = 1.0 / Z[axis]
+            D[axis] = 0.0
+            D[axis, 0, 0] = D[axis, 1, 1] = iz
+            D[axis, 0, 2], D[axis, 1, 2] = -X[axis] * iz**2, -Y[axis] * iz**2
+    else:
+        iz = 1.0 / Z
+        x, y = X * iz, Y * iz
+        xd, yd, j_xx, j_xy, j_yx, j_yy = camera._distort_pinhole_jacobian(x, y)
+        # d(x, y) / dq = [[1/Z, 0, -x/Z], [0, 1/Z, -y/Z]]
+        D[:, 0, 0], D[:, 0, 1] = j_xx * iz, j_xy * iz
+        D[:, 0, 2] = -(j_xx * x + j_xy * y) * iz
+        D[:, 1, 0], D[:, 1, 1] = j_yx * iz, j_yy * iz
+        D[:, 1, 2] = -(j_yx * x + j_yy * y) * iz
+    uv = np.stack([fx * xd + cx, fy * yd + cy], axis=-1)
+    D[:, 0] *= fx
+    D[:, 1] *= fy
+    return uv, D

@@ -15,21 +15,25 @@ from handeye_cli.core.names import Configuration
 
 
 def cam_T_target(
-    configuration: Configuration, X: np.ndarray, Y: np.ndarray, base_T_flange: np.ndarray
+    configuration: Configuration | str, X: np.ndarray, Y: np.ndarray, base_T_flange: np.ndarray
 ) -> np.ndarray:
     """``C`` predicted from the robot pose through X and Y: ``inv(X) P Y`` or ``inv(P X) Y``."""
-    if configuration is Configuration.eye_to_hand:
-        return se3.invert_T(X) @ base_T_flange @ Y
-    return se3.invert_T(base_T_flange @ X) @ Y
+    if Configuration(configuration) is Configuration.eye_to_hand:
+        result: np.ndarray = se3.invert_T(X) @ base_T_flange @ Y
+        return result
+    result = se3.invert_T(base_T_flange @ X) @ Y
+    return result
 
 
 def base_T_flange(
-    configuration: Configuration, X: np.ndarray, Y: np.ndarray, cam_T_target: np.ndarray
+    configuration: Configuration | str, X: np.ndarray, Y: np.ndarray, cam_T_target: np.ndarray
 ) -> np.ndarray:
     """``P`` predicted from the camera pose through X and Y: ``X C inv(Y)`` or ``Y inv(C) inv(X)``."""
-    if configuration is Configuration.eye_to_hand:
-        return X @ cam_T_target @ se3.invert_T(Y)
-    return Y @ se3.invert_T(cam_T_target) @ se3.invert_T(X)
+    if Configuration(configuration) is Configuration.eye_to_hand:
+        result: np.ndarray = X @ cam_T_target @ se3.invert_T(Y)
+        return result
+    result = Y @ se3.invert_T(cam_T_target) @ se3.invert_T(X)
+    return result
 
 
 def perturb(T0: np.ndarray, d: np.ndarray) -> np.ndarray:

@@ -115,7 +115,8 @@ def normalise_image(img: np.ndarray, *, channel_order: str = "bgr") -> np.ndarra
     lo, hi = np.percentile(values[finite], STRETCH_PERCENTILES)
     scale = 255.0 / (hi - lo) if hi > lo else 0.0
     stretched = np.clip((np.where(finite, values, lo) - lo) * np.float32(scale), 0, 255)
-    return np.rint(stretched).astype(np.uint8)
+    grey: np.ndarray = np.rint(stretched).astype(np.uint8)
+    return grey
 
 
 def detect_board(
@@ -171,22 +172,36 @@ def detect_board(
         return _detect_markers(img, grey, board, camera, config or DetectorConfig())
     if board.type == "chessboard":
         return _detect_chessboard(grey, board, camera)
-    corners, reason = None, "board_not_found"
+    corners: np.ndarray | None = None
+    reason: str | None = "board_not_found"
     for corners in _find_circles(grey, board):
         ids, reason = _reindex_grid(grey, corners, board, camera)
         if reason is None:
             break
+    if corners is None:  # no grid found at all
+        return _failed("board_not_found")
     if reason is not None:
-        return _failed(reason) if corners is None else _failed(reason, corners, board.point_ids())
+        return _failed(reason, corners, board.point_ids())
     return _grid_pose(corners, ids, board, camera, "circles")
 
 
 def _grid_pose(
-    corners: np.ndarray, ids: np.ndarray, board: BoardSpec, camera: CameraModel, finder: str
+    corners: np.ndarray,
+    ids: np.ndarray,
+    board: BoardSpec,
+    camera: CameraModel,
+    finder: str,
+    rays: np.ndarray | None = None,
 ) -> Detection:
-    """The pose of a re-indexed full grid, with the finder recorded (and the half-turn reading marked)."""
+    """The pose of a re-indexed full grid, with the finder recorded (and the half-turn reading marked).
+
+    ``rays``: ``camera.pixel_rays`` of ``corners`` (rows as given), if the caller has them.
+    """
     order = np.argsort(ids)
-    det = replace(pose_from_corners(corners[order], ids[order], board, camera), finder=finder)
+    det = pose_from_corners(
+        corners[order], ids[order], board, camera, rays=None if rays is None else rays[order]
+    )
+    det = replace(det, finder=finder)
     if board.half_turn_symmetric and det.ok:
         det = replace(canonical_reading(det, board), half_turn_ambiguous=True)
     return det
@@ -203,22 +218,36 @@ def _detect_chessboard(grey: np.ndarray, board: BoardSpec, camera: CameraModel) 
     failure: tuple[str, np.ndarray | None] = ("board_not_found", None)
     doubtful: Detection | None = None
     for grid in _find_chessboard(grey, board):
-        ids, reason = _reindex_grid(grey, grid.corners_px, board, camera)
+        # the rays once, for the re-indexing and the pose (the lens's inversion is iterative)
+        rays = camera.pixel_rays(grid.corners_px[:, 0], grid.corners_px[:, 1])
+        ids, reason = _reindex_grid(grey, grid.corners_px, board, camera, rays)
         if reason is not None:
             if failure[1] is None:
                 failure = (reason, grid.corners_px)
             continue
-        det = _grid_pose(grid.corners_px, ids, board, camera, grid.finder)
+        det = _grid_pose(grid.corners_px, ids, board, camera, grid.finder, rays)
         if grid.finder == "classic" and det.ok and _classic_is_poor(det, grid.n_astray, board, camera):
             doubtful = det
             continue
-        if doubtful is not None and (not det.ok or doubtful.reproj_rms_px <= det.reproj_rms_px):
+        if doubtful is not None and (not det.ok or _rms(doubtful) <= _rms(det)):
             return doubtful
         return det
     if doubtful is not None:
         return doubtful
     reason, corners = failure
     return _failed(reason) if corners is None else _failed(reason, corners, board.point_ids())
+
+
+def _rms(det: Detection) -> float:
+    """The reprojection RMS, px, of a detection with a pose."""
+    assert det.reproj_rms_px is not None, "a detection with a pose has its RMS"
+    return det.reproj_rms_px
+
+
+def _pose(det: Detection) -> np.ndarray:
+    """``cam_T_target`` of a detection with a pose."""
+    assert det.cam_T_target is not None, "an ok detection has its pose"
+    return det.cam_T_target
 
 
 def _classic_is_poor(det: Detection, n_astray: int, board: BoardSpec, camera: CameraModel) -> bool:
@@ -232,9 +261,9 @@ def _classic_is_poor(det: Detection, n_astray: int, board: BoardSpec, camera: Ca
     """
     if n_astray:
         return True
-    predicted = camera.project(apply_T(det.cam_T_target, board.object_points()[det.point_ids]))
+    predicted = camera.project(apply_T(_pose(det), board.object_points()[det.point_ids]))
     worst = float(np.max(np.linalg.norm(predicted - det.corners_px, axis=1)))
-    return worst > _MAX_RESIDUAL_OVER_RMS * det.reproj_rms_px
+    return worst > _MAX_RESIDUAL_OVER_RMS * _rms(det)
 
 
 def _detect_markers(
@@ -267,12 +296,12 @@ def _detect_markers(
     det = replace(pose_from_corners(corners[order], ids[order], board, camera), finder="aruco")
     if det.ok and board.type in MARKER_BOARDS:
         det = _refine_marker_corners(grey, det, board, camera)
-    if det.ok and det.reproj_rms_px > config.max_reproj_rms_px:
+    if det.ok and _rms(det) > config.max_reproj_rms_px:
         return _failed(
             "reprojection_too_large",
             det.corners_px,
             det.point_ids,
-            detail=f"reprojection RMS {det.reproj_rms_px:.2f} px > {config.max_reproj_rms_px:g} px "
+            detail=f"reprojection RMS {_rms(det):.2f} px > {config.max_reproj_rms_px:g} px "
             "(max_reproj_rms_px in --detector-config)",
         )
     return det
@@ -295,7 +324,7 @@ def _refine_marker_corners(
     import cv2
 
     obj = board.object_points()[det.point_ids]
-    predicted = camera.project(apply_T(det.cam_T_target, obj))
+    predicted = camera.project(apply_T(_pose(det), obj))
     quads = predicted.reshape(-1, 4, 2)
     side = float(np.min(np.linalg.norm(quads - np.roll(quads, 1, axis=1), axis=-1)))
     half = max(2, min(15, int(side / 8)))
@@ -402,13 +431,13 @@ def _find_circles(grey: np.ndarray, board: BoardSpec) -> Iterator[np.ndarray]:
     """Asymmetric-grid circle centres in the detector's order, shape (N, 2), px: plain, then clustering."""
     import cv2
 
-    params = cv2.SimpleBlobDetector_Params()
+    params = cv2.SimpleBlobDetector_Params()  # type: ignore[attr-defined]  # not in the stubs
     # OpenCV's default caps blobs at 5000 px^2, which a close board exceeds; a circle
     # covers ~10% of its grid cell, so one cell of the image bounds it.
     params.maxArea = grey.size / (board.squares_x * board.squares_y)
     params.minArea = 8.0
     params.minDistBetweenBlobs = 3.0
-    blobs = cv2.SimpleBlobDetector_create(params)
+    blobs = cv2.SimpleBlobDetector_create(params)  # type: ignore[attr-defined]
     pattern = (board.squares_x, board.squares_y)
     for flags in (cv2.CALIB_CB_ASYMMETRIC_GRID, cv2.CALIB_CB_ASYMMETRIC_GRID | cv2.CALIB_CB_CLUSTERING):
         found, centres = cv2.findCirclesGrid(grey, pattern, flags=flags, blobDetector=blobs)

@@ -11,6 +11,7 @@ metres; the results carry their unit in the name.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -82,7 +83,8 @@ def reprojection_errors(
     in_cam = se3.apply_T(cam_T_target, np.asarray(points_in_target, dtype=float))
     front = in_cam[:, 2] > 0
     uv = camera.project(in_cam[front])
-    return np.linalg.norm(uv - np.asarray(corners_px, dtype=float)[front], axis=-1)
+    result: np.ndarray = np.linalg.norm(uv - np.asarray(corners_px, dtype=float)[front], axis=-1)
+    return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,7 +111,7 @@ class CornerSet:
     corners_px: np.ndarray
 
 
-def corner_sets(views: list[list[tuple]]) -> list[CornerSet]:
+def corner_sets(views: list[list[tuple[Any, ...]]]) -> list[CornerSet]:
     """Per camera (in order of first appearance), the corners of ``views``.
 
     Parameters
@@ -118,7 +120,7 @@ def corner_sets(views: list[list[tuple]]) -> list[CornerSet]:
         Per pose: ``(camera, cam0_T_cam (4, 4), points_in_target (M, 3), corners_px (M, 2))``
         of each camera that saw the board.
     """
-    groups: dict[int, tuple[CameraModel, np.ndarray, list]] = {}
+    groups: dict[int, tuple[CameraModel, np.ndarray, list[Any]]] = {}
     for i, row in enumerate(views):
         for camera, cam0_T_cam, pts, uv in row:
             entry = groups.setdefault(id(camera), (camera, se3.invert_T(cam0_T_cam), []))
@@ -138,7 +140,8 @@ def corner_sets(views: list[list[tuple]]) -> list[CornerSet]:
 def corners_in_camera(corners: CornerSet, cam0_T_target: np.ndarray) -> np.ndarray:
     """The board points of ``corners`` in their camera, (M, 3) metres, from each pose's ``cam0_T_target`` (N, 4, 4)."""
     C = (corners.cam_T_cam0 @ np.asarray(cam0_T_target, dtype=float))[corners.pose]
-    return np.einsum("nij,nj->ni", C[:, :3, :3], corners.points_in_target) + C[:, :3, 3]
+    result: np.ndarray = np.einsum("nij,nj->ni", C[:, :3, :3], corners.points_in_target) + C[:, :3, 3]
+    return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,7 +220,9 @@ def repeat_positioning(
     )
 
 
-def transform_error(a_T_b: np.ndarray, a_T_b_true: np.ndarray, *, vertical_split: bool = False) -> dict:
+def transform_error(
+    a_T_b: np.ndarray, a_T_b_true: np.ndarray, *, vertical_split: bool = False
+) -> dict[str, Any]:
     """Rotation and translation error of a transform against the true one (docs/errors.md#translation-error).
 
     The rotation error is the angle of ``R^T R_true`` from its rotation
@@ -286,7 +291,8 @@ def robust_z(values: np.ndarray, floor: float) -> np.ndarray:
     v = np.asarray(values, dtype=float)
     med = np.median(v)
     scale = max(MAD_TO_SIGMA * float(np.median(np.abs(v - med))), floor)
-    return (v - med) / scale
+    result: np.ndarray = (v - med) / scale
+    return result
 
 
 def held_out_z(
@@ -322,7 +328,10 @@ def held_out_z(
         np.log((np.asarray(h, dtype=float) + ERROR_FLOOR) / (np.asarray(t, dtype=float) + ERROR_FLOOR))
         for h, t in ((held_rot_deg, train_rot_rms_deg), (held_trans_mm, train_trans_rms_mm))
     ]
-    return np.maximum(robust_z(scores[0], LOG_RATIO_FLOOR), robust_z(scores[1], LOG_RATIO_FLOOR))
+    result: np.ndarray = np.maximum(
+        robust_z(scores[0], LOG_RATIO_FLOOR), robust_z(scores[1], LOG_RATIO_FLOOR)
+    )
+    return result
 
 
 def parse_cv(spec: str) -> tuple[str, int | None]:
@@ -378,6 +387,7 @@ def fold_indices(n_poses: int, scheme: str, k: int | None, rng: np.random.Genera
     if scheme == "loo":
         folds = [np.array([i]) for i in range(n_poses)]
     else:
+        assert k is not None  # parse_cv gives the fold count of kfold:K
         if k > n_poses:
             raise InputError(f"--cv kfold:{k}: only {n_poses} poses; use at most kfold:{n_poses} or loo")
         folds = [np.sort(f) for f in np.array_split(rng.permutation(n_poses), k)]

@@ -152,9 +152,10 @@ def grasp_pose_6dof(
     ref = np.array([1.0, 0.0, 0.0]) if reference_x_in_base is None else np.asarray(reference_x_in_base, float)
 
     def perpendicular(v: np.ndarray) -> np.ndarray:
-        return v - z * (z @ v)
+        result: np.ndarray = v - z * (z @ v)
+        return result
 
-    x, axis_used = None, False
+    x, axis_used = np.zeros(3), False  # x from the axis, else (below) from the reference
     if axis_in_base is not None:
         a = np.asarray(axis_in_base, dtype=float)
         x = perpendicular(a)
@@ -215,7 +216,8 @@ def position_jacobian(base_T_left: np.ndarray, X: np.ndarray, point_in_cam0: np.
     """
     R_left = np.asarray(base_T_left, dtype=float)[:3, :3]
     v = np.asarray(X, dtype=float)[:3, :3] @ np.asarray(point_in_cam0, dtype=float)
-    return R_left @ np.hstack([-se3.skew(v), np.eye(3)])
+    result: np.ndarray = R_left @ np.hstack([-se3.skew(v), np.eye(3)])
+    return result
 
 
 def position_sigma(jacobian: np.ndarray, covariance_X: np.ndarray, object_sigma_m: float = 0.0) -> np.ndarray:

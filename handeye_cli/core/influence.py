@@ -37,10 +37,11 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from handeye_cli.core import se3
+from handeye_cli.core import chain, se3
 from handeye_cli.core.evaluate import corner_sets, corners_in_camera
 from handeye_cli.core.names import Configuration
 
@@ -101,17 +102,10 @@ def robot_sigma(robot_sigma_mm: float, robot_sigma_deg: float, dof: int) -> np.n
     return s if dof == 6 else np.array([*s[3:], s[2]])
 
 
-def chain(
-    X: np.ndarray, Y: np.ndarray, base_T_flange: np.ndarray, configuration: Configuration
-) -> np.ndarray:
-    """``cam_T_target`` per pose predicted by the chain: ``inv(X) P Y`` or ``inv(X) inv(P) Y``."""
-    if Configuration(configuration) is Configuration.eye_to_hand:
-        return se3.invert_T(X) @ base_T_flange @ Y
-    return se3.invert_T(X) @ se3.invert_T(base_T_flange) @ Y
-
-
 def corner_residuals(
-    views: list[list[tuple]], configuration: Configuration, corner_sigma_px: float | Mapping[str, float]
+    views: list[list[tuple[Any, ...]]],
+    configuration: Configuration,
+    corner_sigma_px: float | Mapping[str, float],
 ) -> tuple[ResidualFn, np.ndarray]:
     """The whitened reprojection residual of every corner, as ``bundle_adjust`` forms it.
 
@@ -141,7 +135,7 @@ def corner_residuals(
     ]
 
     def residual_fn(X: np.ndarray, Y: np.ndarray, P_true: np.ndarray) -> np.ndarray:
-        C0 = chain(X, Y, P_true, configuration)
+        C0 = chain.cam_T_target(configuration, X, Y, P_true)
         parts = [
             ((c.camera.project(corners_in_camera(c, C0)) - c.corners_px) / sigma).ravel()
             for c, sigma in zip(sets, sigmas, strict=True)
@@ -160,7 +154,10 @@ def pose_pair_residuals(
     sigma = np.repeat([np.radians(cam_sigma_deg), cam_sigma_mm / 1e3], 3)
 
     def residual_fn(X: np.ndarray, Y: np.ndarray, P_true: np.ndarray) -> np.ndarray:
-        return (se3.log_se3(C_inv @ chain(X, Y, P_true, configuration)) / sigma).ravel()
+        result: np.ndarray = (
+            se3.log_se3(C_inv @ chain.cam_T_target(configuration, X, Y, P_true)) / sigma
+        ).ravel()
+        return result
 
     return residual_fn, np.repeat(np.arange(len(C_inv)), 6)
 
@@ -180,15 +177,18 @@ def height_prior(
         A reported robot pose (its rotation for ``target_height_m``).
     """
     R_P0 = np.asarray(base_T_flange0, dtype=float)[:3, :3]
-    predicted = {
+    heights: dict[str, Callable[[np.ndarray, np.ndarray], float]] = {
         "target_height_m": lambda X, Y: R_P0[2] @ Y[:3, 3],
         "target_z_in_base_m": lambda X, Y: Y[2, 3],
         "camera_z_on_flange_m": lambda X, Y: X[2, 3],
-    }[source]
+    }
+    predicted = heights[source]
     return lambda X, Y: np.array([(predicted(X, Y) - height_m) / sigma_m])
 
 
-def _theta_jacobian(fn: Callable[[np.ndarray, np.ndarray], np.ndarray], X, Y) -> np.ndarray:
+def _theta_jacobian(
+    fn: Callable[[np.ndarray, np.ndarray], np.ndarray], X: np.ndarray, Y: np.ndarray
+) -> np.ndarray:
     """Central-difference Jacobian of ``fn(X, Y)`` over the 12 left perturbations of X and Y."""
     cols = []
     for c in range(12):
@@ -292,7 +292,8 @@ def pose_blocks(
 def pair_covariance(J_P: np.ndarray, cam_cov: np.ndarray, robot_cov: np.ndarray) -> np.ndarray:
     """``S_i = Sigma_C,i + J_P,i Sigma_P J_P,i^T`` (N, 6, 6): pose i's residual covariance in ``refine``."""
     S = np.asarray(cam_cov, dtype=float) + J_P @ np.asarray(robot_cov, dtype=float) @ np.swapaxes(J_P, 1, 2)
-    return 0.5 * (S + np.swapaxes(S, 1, 2))
+    result: np.ndarray = 0.5 * (S + np.swapaxes(S, 1, 2))
+    return result
 
 
 def whitened(e: np.ndarray, S: np.ndarray) -> np.ndarray:
@@ -332,6 +333,7 @@ def pair_blocks(
     JtP = w[:, None, None] * np.swapaxes(J, 1, 2) @ np.linalg.inv(S)
     H_c, g_c = np.zeros((12, 12)), np.zeros(12)
     if height is not None:
+        assert height_grad is not None  # given with the height
         H_c, g_c = np.outer(height_grad, height_grad), np.asarray(height_grad) * height
     return PoseBlocks(
         information=JtP @ J, gradient=(JtP @ e[..., None])[..., 0], prior_information=H_c, prior_gradient=g_c

@@ -10,7 +10,9 @@ OpenCV estimates (``cv2.calibrateCamera`` for the pinhole models, ``cv2.fisheye.
   a scale of ``1.4826 * MAD`` of its residuals, so that a few bad corners do not pull the fit;
 * the 1-sigma of every parameter: the Gauss-Newton covariance of the intrinsics, with the view
   poses eliminated by their Schur complement, scaled by the corner noise estimated from the
-  residuals (``sigma^2 = SSE / (2 N - n_parameters)``).
+  residuals (``sigma^2 = SSE / (2 N - n_parameters)``); for ``thin_prism``, whose likelihood has a
+  long flat valley along a tilt of the camera frame, the profile likelihood's second moment along
+  the weakest directions instead (``intrinsics_profile.py``; ``SIGMA_AUTO``).
 
 Numpy in, numpy out; OpenCV and SciPy are imported inside the functions. Pixels with centres at
 integers (``camera.py``), metres.
@@ -19,6 +21,7 @@ integers (``camera.py``), metres.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -36,9 +39,9 @@ MODELS = tuple(COEFF_NAMES)
 OUTLIER_Z = 3.5
 MAD_TO_SIGMA = 1.4826  # MAD of a Gaussian times this is its standard deviation
 MIN_VIEWS = 3
-SIGMA_METHODS = ("linearised", "jackknife", "bootstrap")
+SIGMA_METHODS = ("linearised", "profile", "jackknife", "bootstrap")
 #: Models whose linearised sigma is optimistic, and the method "auto" gives them (docs/intrinsics.md).
-SIGMA_AUTO = {"thin_prism": "bootstrap"}
+SIGMA_AUTO = {"thin_prism": "profile"}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -51,7 +54,7 @@ class IntrinsicsOptions:
     fix: tuple[str, ...] = ()  # coefficient names held at zero, e.g. ("k3",); p1/p2 and s1..s4 go together
     loss: str = "linear"  # or "soft_l1"
     drop_outliers: bool = True
-    #: "auto" (SIGMA_AUTO's method for its models, else linearised), "linearised", "jackknife", "bootstrap"
+    #: "auto" (SIGMA_AUTO's method for its models, else linearised), or one of SIGMA_METHODS
     sigma_method: str = "auto"
 
     def __post_init__(self) -> None:
@@ -106,6 +109,7 @@ class IntrinsicsResult:
     n_points: int = 0
     sigma_method: str = "linearised"  # how cov was obtained (intrinsics_resample.py)
     cov_linearised: np.ndarray | None = None  # the Gauss-Newton covariance, when cov is another
+    profiles: list[Any] = field(default_factory=list)  # intrinsics_profile.Profile per profiled direction
 
     @property
     def params(self) -> np.ndarray:
@@ -162,7 +166,12 @@ def _n_dist_cv(model: str) -> int:
     return {"plumb_bob": 5, "rational_polynomial": 8, "thin_prism": 12, "equidistant": 4}[model]
 
 
-def opencv_calibrate(views: list[View], size: tuple[int, int], opts: IntrinsicsOptions, guess=None):
+def opencv_calibrate(
+    views: list[View],
+    size: tuple[int, int],
+    opts: IntrinsicsOptions,
+    guess: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """OpenCV's calibration of ``views``: ``(rms, K, dist, rvecs (V,3), tvecs (V,3))``.
 
     ``guess`` ``(K, dist)`` starts OpenCV there (``CALIB_USE_INTRINSIC_GUESS``; held parameters
@@ -207,7 +216,9 @@ def opencv_calibrate(views: list[View], size: tuple[int, int], opts: IntrinsicsO
     )
 
 
-def project(model: str, K, dist, rvec, tvec, object_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def project(
+    model: str, K: np.ndarray, dist: np.ndarray, rvec: Any, tvec: Any, object_m: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pixels (N, 2), d(pixels)/d(pose) (2N, 6: rvec, tvec) and d(pixels)/d(fx fy cx cy dist) (2N, 4+n)."""
     import cv2
 
@@ -244,7 +255,16 @@ def _free_map(opts: IntrinsicsOptions, K: np.ndarray) -> np.ndarray:
     return np.stack(cols, axis=1)
 
 
-def _normal_blocks(model, K, dist, rvecs, tvecs, views, B, weights=None):
+def _normal_blocks(
+    model: str,
+    K: np.ndarray,
+    dist: np.ndarray,
+    rvecs: np.ndarray,
+    tvecs: np.ndarray,
+    views: list[View],
+    B: np.ndarray,
+    weights: list[np.ndarray] | None = None,
+) -> tuple[np.ndarray, list[np.ndarray]]:
     """Schur-reduced information of the free intrinsics, and the residuals of every view.
 
     ``S = sum_k U_k - W_k V_k^-1 W_k^T`` with ``U = Jq^T Jq``, ``W = Jq^T Jp``, ``V = Jp^T Jp`` per
@@ -363,27 +383,39 @@ def calibrate(
         n_points=r_all.size // 2,
     )
     method = SIGMA_AUTO.get(opts.model, "linearised") if opts.sigma_method == "auto" else opts.sigma_method
-    if method != "linearised":
+    if method == "profile":
+        from handeye_cli.core.intrinsics_profile import profiled_result
+
+        result = profiled_result(result, kept, opts)
+    elif method != "linearised":
         from handeye_cli.core.intrinsics_resample import resampled_result
 
         result = resampled_result(result, kept, opts, B, method)
     return result
 
 
-def _robust_refine(opts, K, dist, rv, tv, views, B):
+def _robust_refine(
+    opts: IntrinsicsOptions,
+    K: np.ndarray,
+    dist: np.ndarray,
+    rv: np.ndarray,
+    tv: np.ndarray,
+    views: list[View],
+    B: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, list[np.ndarray]]:
     """soft_l1 refinement of OpenCV's estimate; returns the IRLS weights at the solution too."""
     from scipy.optimize import least_squares
 
     base = np.concatenate([[K[0, 0], K[1, 1], K[0, 2], K[1, 2]], dist])
     q = B.shape[1]
 
-    def unpack(x):
+    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         theta = base + B @ x[:q]
         Kx = np.array([[theta[0], 0, theta[2]], [0, theta[1], theta[3]], [0, 0, 1.0]])
         poses = x[q:].reshape(-1, 6)
         return Kx, theta[4:], poses
 
-    def fun(x):
+    def fun(x: np.ndarray) -> np.ndarray:
         Kx, d, poses = unpack(x)
         return np.concatenate(
             [
@@ -392,7 +424,7 @@ def _robust_refine(opts, K, dist, rv, tv, views, B):
             ]
         )
 
-    def jac(x):
+    def jac(x: np.ndarray) -> np.ndarray:
         Kx, d, poses = unpack(x)
         rows = []
         n_v = len(views)
@@ -430,25 +462,37 @@ def nees(result: IntrinsicsResult, truth: np.ndarray) -> tuple[float, int]:
     return float(ef @ np.linalg.solve(C, ef)), int(free.sum())
 
 
+#: Projection directions fixed to better than this fraction of the corner noise are left out of the
+#: projection NEES: their linearised sigma is numerically zero (below 1e-3 px) and their error is the
+#: linearisation's, not the noise's (docs/intrinsics.md).
+NEES_MIN_SIGMA = 0.01
+
+
 def projection_nees(
-    result: IntrinsicsResult, truth: np.ndarray, rays: np.ndarray, rel_tol: float = 1e-9
+    result: IntrinsicsResult, truth: np.ndarray, rays: np.ndarray, min_sigma_px: float | None = None
 ) -> tuple[float, int]:
     """NEES of the projection of ``rays`` (M, 3) in the camera frame, against the true intrinsics.
 
     For over-parametrised models (``rational_polynomial``, ``thin_prism``) the coefficients lie
     on a near-flat ridge (numerator and denominator of the radial factor trade off), so the
     parameter NEES says nothing; what the estimate must get right is where each ray lands. The
-    error of the M pixels has covariance ``J cov J^T`` of rank at most the free parameters; the
-    NEES uses its pseudo-inverse on that rank (returned as the dof).
+    error of the M pixels has covariance ``J cov J^T = (J L)(J L)^T`` (``cov = L L^T``), of rank at
+    most the free parameters; the NEES is taken on the directions of ``J L``'s SVD whose sigma
+    exceeds ``min_sigma_px`` (default ``NEES_MIN_SIGMA`` x the corner noise); their count is the dof.
+    Working on ``J L``, not on the eigenvalues of ``J cov J^T``, keeps the rank at most the
+    parameters' (rounding noise there added up to 68 spurious dof on thin_prism).
     """
+    from handeye_cli.core.intrinsics_profile import whitening
+
     zero = np.zeros(3)
     t = np.asarray(truth, float)
     Kt = np.array([[t[0], 0, t[2]], [0, t[1], t[3]], [0, 0, 1.0]])
     uv_true, _, _ = project(result.model, Kt, t[4:], zero, zero, rays)
     uv_est, _, J = project(result.model, result.K, result.dist, zero, zero, rays)
     e = (uv_est - uv_true).ravel()
-    C = J @ result.cov @ J.T
-    w, V = np.linalg.eigh(C)
-    keep = w > rel_tol * w.max()
-    z = V[:, keep].T @ e
-    return float(np.sum(z**2 / w[keep])), int(keep.sum())
+    L = whitening(result.cov, int(np.sum(np.diag(result.cov) > 0)))
+    U, sv, _ = np.linalg.svd(J @ L, full_matrices=False)
+    floor = NEES_MIN_SIGMA * result.corner_sigma_px if min_sigma_px is None else min_sigma_px
+    keep = sv > max(floor, 1e-9 * sv[0])
+    z = U[:, keep].T @ e / sv[keep]
+    return float(z @ z), int(keep.sum())

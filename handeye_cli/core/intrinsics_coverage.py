@@ -35,7 +35,8 @@ def _cells(uv: np.ndarray, width: int, height: int, grid: tuple[int, int]) -> np
     cols, rows = grid
     i = np.clip((uv[:, 0] + 0.5) * cols // width, 0, cols - 1).astype(int)
     j = np.clip((uv[:, 1] + 0.5) * rows // height, 0, rows - 1).astype(int)
-    return j * cols + i
+    out: np.ndarray = j * cols + i
+    return out
 
 
 def empty_cells(
@@ -77,13 +78,13 @@ def select_views(views: list[View], rvecs: np.ndarray, width: int, height: int, 
         (int(t // TILT_BIN_DEG), _lean(r) if t >= TILT_BIN_DEG else 0)
         for t, r in zip(tilts, rvecs, strict=True)
     ]
-    covered: set = set()
-    seen_bins: dict = {}
+    covered: set[int] = set()
+    seen_bins: dict[tuple[int, int], int] = {}
     chosen: list[int] = []
     left = set(range(len(views)))
     while len(chosen) < n:
 
-        def gain(k: int, covered: set = covered) -> tuple:
+        def gain(k: int, covered: set[int] = covered) -> tuple[float, int, int]:
             new_cells = len(cells[k] - covered)
             new_bin = 1.0 / (1 + seen_bins.get(bins[k], 0))
             return (new_cells + 4 * new_bin, len(views[k].image_px), -k)

@@ -18,16 +18,27 @@ the two in every direction: ``L U max(Lambda, 1) U^T L^T``, where ``cov_lin = L 
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from handeye_cli.errors import UnsolvableError
 
+if TYPE_CHECKING:
+    from handeye_cli.core.intrinsics import IntrinsicsOptions, IntrinsicsResult, View
+
 BOOTSTRAP_REPLICATES = 40
 BOOTSTRAP_SEED = 0
 
 
-def refit(views, size, opts, K, dist, B) -> np.ndarray:
+def refit(
+    views: list[View],
+    size: tuple[int, int],
+    opts: IntrinsicsOptions,
+    K: np.ndarray,
+    dist: np.ndarray,
+    B: np.ndarray,
+) -> np.ndarray:
     """The calibration of ``views`` started at ``(K, dist)``: parameters fx fy cx cy dist."""
     from handeye_cli.core.intrinsics import _robust_refine, opencv_calibrate
 
@@ -37,7 +48,15 @@ def refit(views, size, opts, K, dist, B) -> np.ndarray:
     return np.concatenate([[K1[0, 0], K1[1, 1], K1[0, 2], K1[1, 2]], d1])
 
 
-def replicates(views, size, opts, K, dist, B, method: str) -> np.ndarray:
+def replicates(
+    views: list[View],
+    size: tuple[int, int],
+    opts: IntrinsicsOptions,
+    K: np.ndarray,
+    dist: np.ndarray,
+    B: np.ndarray,
+    method: str,
+) -> np.ndarray:
     """(R, p) parameters of the resampled fits; a set OpenCV cannot calibrate is left out."""
     n = len(views)
     if method == "jackknife":
@@ -59,8 +78,10 @@ def replicates(views, size, opts, K, dist, B, method: str) -> np.ndarray:
 def resampled_covariance(reps: np.ndarray, method: str) -> np.ndarray:
     d = reps - reps.mean(axis=0)
     if method == "jackknife":
-        return (len(reps) - 1) / len(reps) * d.T @ d
-    return d.T @ d / (len(reps) - 1)
+        out: np.ndarray = (len(reps) - 1) / len(reps) * d.T @ d
+        return out
+    boot: np.ndarray = d.T @ d / (len(reps) - 1)
+    return boot
 
 
 def larger_covariance(cov_lin: np.ndarray, cov_other: np.ndarray) -> np.ndarray:
@@ -84,7 +105,9 @@ def larger_covariance(cov_lin: np.ndarray, cov_other: np.ndarray) -> np.ndarray:
     return out
 
 
-def resampled_result(result, views, opts, B, method: str):
+def resampled_result(
+    result: IntrinsicsResult, views: list[View], opts: IntrinsicsOptions, B: np.ndarray, method: str
+) -> IntrinsicsResult:
     """``result`` with ``cov`` the larger of its linearised one and the ``method`` resampling's.
 
     Falls back to the linearised covariance (``sigma_method`` says so) when fewer than 3 resampled

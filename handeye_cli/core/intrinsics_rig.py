@@ -12,6 +12,7 @@ intrinsics' uncertainty carried through ``G = d(rig)/d(intrinsics) = -H^-1 J^T J
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,9 @@ def common_points(v0: View, vk: View, ids0: np.ndarray, idsk: np.ndarray) -> tup
     )
 
 
-def _compose(r0t, t0t, rk0, tk0):
+def _compose(
+    r0t: np.ndarray, t0t: np.ndarray, rk0: np.ndarray, tk0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     import cv2
 
     out = cv2.composeRT(
@@ -66,7 +69,9 @@ def _compose(r0t, t0t, rk0, tk0):
     return r3.ravel(), t3.ravel(), d_view, d_rig
 
 
-def _initial(pairs, cam0: IntrinsicsResult, camk: IntrinsicsResult):
+def _initial(
+    pairs: list[tuple[View, View]], cam0: IntrinsicsResult, camk: IntrinsicsResult
+) -> tuple[np.ndarray, np.ndarray]:
     import cv2
 
     obj = [p[0].object_m.reshape(-1, 1, 3).astype(np.float64) for p in pairs]
@@ -78,7 +83,7 @@ def _initial(pairs, cam0: IntrinsicsResult, camk: IntrinsicsResult):
         if cam0.model == "equidistant" or camk.model == "equidistant":
             if cam0.model != camk.model:
                 raise UnsolvableError("a rig of a fisheye and a pinhole camera is not calibrated here")
-            out = cv2.fisheye.stereoCalibrate(
+            out: Any = cv2.fisheye.stereoCalibrate(
                 obj,
                 img0,
                 imgk,
@@ -132,7 +137,7 @@ def calibrate_rig(
     rig0, poses0 = _initial(pairs, cam0, camk)
     F = len(pairs)
 
-    def residuals_and_jac(x, with_intrinsics=False):
+    def residuals_and_jac(x: np.ndarray, with_intrinsics: bool = False) -> tuple[np.ndarray, ...]:
         rig, poses = x[:6], x[6:].reshape(F, 6)
         rows, J_rows, Ji_rows = [], [], []
         n0, nk = cam0.params.size, camk.params.size

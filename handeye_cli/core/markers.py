@@ -123,7 +123,7 @@ def _parameters(config: DetectorConfig, board: BoardSpec | None) -> Any:
     params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
     params.errorCorrectionRate = 1.0
     if board is not None:
-        params.markerBorderBits = int(board.marker_border_bits)
+        params.markerBorderBits = board.border_bits
     for key, value in config.aruco.items():
         try:
             setattr(params, key, type(getattr(params, key))(value))
@@ -158,7 +158,7 @@ def fill_colour_overlays(img: np.ndarray, config: DetectorConfig) -> np.ndarray 
     channels = cv2.split(colour)
     hi = cv2.max(cv2.max(channels[0], channels[1]), channels[2])
     lo = cv2.min(cv2.min(channels[0], channels[1]), channels[2])
-    mask = (cv2.subtract(hi, lo) > config.overlay_min_spread).astype(np.uint8)
+    mask: np.ndarray = (cv2.subtract(hi, lo) > config.overlay_min_spread).astype(np.uint8)
     fraction = float(mask.mean())
     if fraction == 0.0 or fraction > config.overlay_max_fraction:
         return None

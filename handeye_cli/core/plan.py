@@ -55,6 +55,7 @@ from handeye_cli.core.plan_workspace import (  # noqa: F401  (farthest_points, v
     view_check,
     workspace_lattice,
 )
+from handeye_cli.core.solve import axis_sigmas
 from handeye_cli.core.solve.vertical import VerticalConstraint
 from handeye_cli.errors import InputError, UnsolvableError
 
@@ -204,7 +205,8 @@ def pose_information(sc: sim.Scenario, base_T_flange: np.ndarray, noise: PlanNoi
     A = np.einsum("mri,mrj->mij", Jp, Jp)
     B = np.einsum("mri,mrj->mij", Jp, Jxi)
     D = np.einsum("mri,mrj->mij", Jxi, Jxi) + np.diag(rob_sigma**-2)
-    return A - B @ np.linalg.solve(D, np.swapaxes(B, 1, 2))
+    result: np.ndarray = A - B @ np.linalg.solve(D, np.swapaxes(B, 1, 2))
+    return result
 
 
 def height_information(
@@ -230,7 +232,7 @@ def height_information(
         Configuration.eye_in_hand: ("target_z_in_base_m", "camera_z_on_flange_m"),
     }[sc.configuration]
     given = [] if constraint is None else constraint.given()
-    if not given or given[0] not in keys or not constraint.sigma_m:
+    if constraint is None or not given or given[0] not in keys or not constraint.sigma_m:
         raise InputError(
             f"a 4-DOF robot ({sc.configuration.value}) cannot see the camera height: the plan needs "
             f"constraints.{' or constraints.'.join(keys)} with its sigma_m (docs/four-dof.md#what-the-user-gives)"
@@ -298,7 +300,8 @@ def predicted_covariance(
 
 
 def _trans_trace(cov: np.ndarray) -> np.ndarray:
-    return np.trace(cov[..., 3:6, 3:6], axis1=-2, axis2=-1)
+    result: np.ndarray = np.trace(cov[..., 3:6, 3:6], axis1=-2, axis2=-1)
+    return result
 
 
 def plan_poses(
@@ -409,7 +412,6 @@ def plan_poses(
     check = nontrivial_check(P[rows], C[rows], sc.configuration, dof=dof)
     if not check.ok:
         raise UnsolvableError(f"the planned poses cannot determine X: {'; '.join(check.failures)}")
-    sd = np.sqrt(np.diag(cov))
     return Plan(
         base_T_flange=P[rows],
         cam_T_target=C[rows],
@@ -417,10 +419,7 @@ def plan_poses(
         view_angle_deg=angle[rows],
         border_px=border[rows],
         covariance=cov,
-        sigma_X_deg=np.degrees(sd[:3]),
-        sigma_X_mm=1e3 * sd[3:6],
-        sigma_Y_deg=np.degrees(sd[6:9]),
-        sigma_Y_mm=1e3 * sd[9:12],
+        **axis_sigmas(cov),
         x_trans_sigma_mm_after=np.array(after),
         check=check,
         n_drawn=len(q),

@@ -4,19 +4,27 @@
 rows) into ``cam_T_target`` and its covariance; ``triangulate_board``
 measures the same pose from a calibrated stereo pair (the binocular
 measurement of the lychee paper). ``Detection`` is what every detector
-returns. Numpy in, numpy out; OpenCV is imported inside the functions.
+returns; the Gauss-Newton refinement is ``detect_pnp_refine.py``. Numpy in, numpy out; OpenCV
+is imported inside the functions.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from handeye_cli.core.board import MARKER_BOARDS, BoardSpec
 from handeye_cli.core.camera import CameraModel
-from handeye_cli.core.se3 import apply_T, check_se3, exp_se3, invert_T, make_T, matrix_from_rotvec
+from handeye_cli.core.detect_pnp_refine import (  # noqa: F401  (_jacobian, _residuals: re-exported)
+    _exp_step,
+    _jacobian,
+    _linearise,
+    _refine_pose,
+    _residuals,
+)
+from handeye_cli.core.se3 import apply_T, check_se3, invert_T, make_T
 from handeye_cli.errors import InputError, UnsolvableError
 
 #: Why a detection has no pose (``Detection.reason``).
@@ -39,12 +47,6 @@ MIN_CORNERS = 6
 # The points must spread at least this far (standard deviation across their main axis, in
 # squares) off a line: two adjacent rows of corners spread half a square.
 _MIN_SPREAD_SQUARES = 0.25
-# Central-difference step of the numerical PnP Jacobian, rad and m: the truncation error is
-# ~h^2 relative, the rounding error ~1e-16 / h.
-_JACOBIAN_STEP = 1e-6
-_STEPS_PLUS = exp_se3(np.eye(6) * _JACOBIAN_STEP)  # (6, 4, 4): the Jacobian's perturbations
-_STEPS_MINUS = exp_se3(-np.eye(6) * _JACOBIAN_STEP)
-_GN_MAX_ITER = 30
 # See pose_from_corners: IPPE's second solution is refined only if it starts this close to the first.
 _ALTERNATIVE_COST_RATIO = 10.0
 
@@ -98,13 +100,28 @@ class Detection:
                 object.__setattr__(self, name, value)
 
 
+class PointSet(Protocol):
+    """What ``triangulate_board`` needs of a detection: points and their ids (a ``Detection`` has them)."""
+
+    @property
+    def corners_px(self) -> np.ndarray: ...  # (N, 2), px
+
+    @property
+    def point_ids(self) -> np.ndarray: ...  # (N,) int, distinct
+
+
 def min_points(board: BoardSpec) -> int:
     """Fewest identified points a pose is estimated from: ``MIN_CORNERS``, or one marker's 4 corners."""
     return 4 if board.type in MARKER_BOARDS else MIN_CORNERS
 
 
 def pose_from_corners(
-    corners_px: np.ndarray, point_ids: np.ndarray, board: BoardSpec, camera: CameraModel
+    corners_px: np.ndarray,
+    point_ids: np.ndarray,
+    board: BoardSpec,
+    camera: CameraModel,
+    *,
+    rays: np.ndarray | None = None,
 ) -> Detection:
     """Board pose from identified points: ``pnp`` (IPPE, then Gauss-Newton), with its covariance.
 
@@ -121,6 +138,9 @@ def pose_from_corners(
         Their ids into ``board.object_points()``, distinct.
     board : BoardSpec
     camera : CameraModel
+    rays : ndarray, shape (N, 3), optional
+        ``camera.pixel_rays`` of ``corners_px`` (rows as given), when the caller has them
+        already (the re-indexing needs them too); computed here otherwise.
 
     Returns
     -------
@@ -136,17 +156,21 @@ def pose_from_corners(
     corners, ids = _check_points(corners_px, point_ids, board)
     order = np.argsort(ids)
     corners, ids = corners[order], ids[order]
+    if rays is not None:
+        rays = np.asarray(rays, dtype=float)
+        if rays.shape != (ids.size, 3):
+            raise InputError(f"corners: expected rays of shape ({ids.size}, 3), got {rays.shape}")
+        rays = rays[order]
     obj = board.object_points()[ids]
     n_min = min_points(board)
     if ids.size < n_min:
         return _failed("too_few_corners", corners, ids)
     if _spread_squares(obj, board) < _MIN_SPREAD_SQUARES:
         return _failed("collinear_corners", corners, ids)
-    found = pnp(camera, obj, corners, min_rays=n_min)
+    found = _pnp(camera, obj, corners, n_min, rays)
     if found is None:
         return _failed("pnp_failed", corners, ids)
-    cam_T_target, cost = found
-    J = _jacobian(cam_T_target, obj, corners, camera)
+    cam_T_target, cost, J = found
     sigma2 = cost / (2 * ids.size - 6)
     try:
         cov = sigma2 * np.linalg.inv(J.T @ J)
@@ -164,7 +188,12 @@ def pose_from_corners(
 
 
 def pnp(
-    camera: CameraModel, obj: np.ndarray, corners: np.ndarray, *, min_rays: int = MIN_CORNERS
+    camera: CameraModel,
+    obj: np.ndarray,
+    corners: np.ndarray,
+    *,
+    min_rays: int = MIN_CORNERS,
+    rays: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float] | None:
     """``cam_T_target`` of planar board points seen at distorted pixels: IPPE, then Gauss-Newton.
 
@@ -184,6 +213,8 @@ def pnp(
         Their pixels, distorted image, px.
     min_rays : int
         Fewest points with a ray (inside the lens's valid field) to try.
+    rays : ndarray, shape (N, 3), optional
+        ``camera.pixel_rays`` of ``corners``, if known (the same values: it is computed otherwise).
 
     Returns
     -------
@@ -191,7 +222,16 @@ def pnp(
         The pose and its sum of squared residuals; None when no pose puts the points in front
         of the camera (or too few have a ray).
     """
-    rays = camera.pixel_rays(corners[:, 0], corners[:, 1])
+    found = _pnp(camera, obj, corners, min_rays, rays)
+    return None if found is None else (found[0], found[1])
+
+
+def _pnp(
+    camera: CameraModel, obj: np.ndarray, corners: np.ndarray, min_rays: int, rays: np.ndarray | None
+) -> tuple[np.ndarray, float, np.ndarray] | None:
+    """``pnp``, with the residuals' Jacobian (2 N, 6) at the pose (``_linearise``) for the covariance."""
+    if rays is None:
+        rays = camera.pixel_rays(corners[:, 0], corners[:, 1])
     usable = np.all(np.isfinite(rays), axis=1)
     if np.count_nonzero(usable) < min_rays:
         return None
@@ -207,27 +247,29 @@ def pnp(
         )
     except cv2.error:
         return None
-    starts = [make_T(matrix_from_rotvec(np.ravel(r)), np.ravel(t)) for r, t in zip(rvecs, tvecs, strict=True)]
-    start_r = [_residuals(T, obj, corners, camera) for T in starts]
-    start_costs = [float(r @ r) for r in start_r]
-    best: tuple[float, np.ndarray] | None = None
+    starts = [
+        _exp_step(np.concatenate([np.ravel(r), np.ravel(t)])) for r, t in zip(rvecs, tvecs, strict=True)
+    ]
+    start_rJ = [_linearise(T, obj, corners, camera) for T in starts]
+    start_costs = [float(r @ r) for r, _ in start_rJ]
+    best: tuple[float, np.ndarray, np.ndarray] | None = None
     for k in np.argsort(start_costs):
         # IPPE's second solution matters only when the view is ambiguous (a small or distant,
         # fronto-parallel board), where both start at similar costs; from a much worse start
         # Gauss-Newton does not overtake the better one.
         if best is not None and start_costs[k] > _ALTERNATIVE_COST_RATIO * min(start_costs):
             break
-        refined = _refine_pose(starts[k], obj, corners, camera, start_r[k])
+        refined = _refine_pose(starts[k], obj, corners, camera, start_rJ[k])
         if refined is not None and (best is None or refined[0] < best[0]):
             best = refined
     if best is None:
         return None
-    return best[1], best[0]
+    return best[1], best[0], best[2]
 
 
 def triangulate_board(
-    det0: Detection,
-    det1: Detection,
+    det0: PointSet,
+    det1: PointSet,
     cam0: CameraModel,
     cam1: CameraModel,
     cam0_T_cam1: np.ndarray,
@@ -243,8 +285,8 @@ def triangulate_board(
 
     Parameters
     ----------
-    det0, det1 : Detection
-        Detections of the same board in ``cam0`` and ``cam1`` at the same instant.
+    det0, det1 : PointSet
+        Detections (or their points) of the same board in ``cam0`` and ``cam1`` at the same instant.
     cam0, cam1 : CameraModel
     cam0_T_cam1 : ndarray, shape (4, 4)
         ``cam1`` in the ``cam0`` frame, m.
@@ -291,76 +333,7 @@ def triangulate_board(
     return cam0_T_target, float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
 
 
-# --- pose -------------------------------------------------------------------------
-
-
-def _residuals(
-    cam_T_target: np.ndarray, obj: np.ndarray, corners: np.ndarray, camera: CameraModel
-) -> np.ndarray:
-    """Reprojection residuals, shape (2 N,), px: ``[du_0, dv_0, du_1, ...]``."""
-    return (camera.project(apply_T(cam_T_target, obj)) - corners).ravel()
-
-
-def _jacobian(
-    cam_T_target: np.ndarray,
-    obj: np.ndarray,
-    corners: np.ndarray,
-    camera: CameraModel,
-    *,
-    central: bool = True,
-    at: np.ndarray | None = None,
-) -> np.ndarray:
-    """d residuals / d delta at 0 for ``cam_T_target @ exp_se3(delta)``, shape (2 N, 6).
-
-    Central differences for the covariance; the iterations make do with
-    forward differences from the residuals ``at`` the current pose, at half
-    the cost.
-    """
-    # All perturbed poses projected in one call (the per-step Python overhead dominated).
-    steps = _STEPS_PLUS if not central else np.concatenate([_STEPS_PLUS, _STEPS_MINUS])
-    poses = cam_T_target @ steps  # (6 or 12, 4, 4)
-    pts = obj @ poses[:, :3, :3].transpose(0, 2, 1) + poses[:, None, :3, 3]
-    r = (camera.project(pts.reshape(-1, 3)).reshape(len(poses), -1, 2) - corners).reshape(len(poses), -1)
-    if central:
-        return ((r[:6] - r[6:]) / (2 * _JACOBIAN_STEP)).T
-    return ((r - at) / _JACOBIAN_STEP).T
-
-
-def _refine_pose(
-    start: np.ndarray, obj: np.ndarray, corners: np.ndarray, camera: CameraModel, r: np.ndarray | None = None
-) -> tuple[float, np.ndarray] | None:
-    """Gauss-Newton with step halving on the distorted-pixel reprojection error.
-
-    Returns
-    -------
-    (cost, cam_T_target) or None
-        Sum of squared residuals, px^2, and the pose; None if the pose puts a
-        point behind the camera or the iteration breaks down.
-    """
-    T = start
-    r = _residuals(T, obj, corners, camera) if r is None else r  # ``r``: the start's, when known
-    cost = float(r @ r)
-    for _ in range(_GN_MAX_ITER):
-        J = _jacobian(T, obj, corners, camera, central=False, at=r)
-        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
-        if np.max(np.abs(step)) < 1e-10:
-            break  # converged (see below): halving a step this small only burns residual evaluations
-        for _halving in range(20):
-            trial = T @ exp_se3(step)
-            trial_r = _residuals(trial, obj, corners, camera)
-            trial_cost = float(trial_r @ trial_r)
-            if trial_cost <= cost:
-                break
-            step = step / 2
-        else:
-            break
-        T, r, previous, cost = trial, trial_r, cost, trial_cost
-        # 1e-10 rad or m moves a point by ~1e-7 px at f = 1000 px and 1 m: far below any noise.
-        if np.max(np.abs(step)) < 1e-10 or previous - cost <= 1e-12 * previous:
-            break
-    if not np.isfinite(cost) or np.any(apply_T(T, obj)[:, 2] <= 0):
-        return None
-    return cost, T
+# --- stereo -----------------------------------------------------------------------
 
 
 def _fit_rigid(points_in_b: np.ndarray, points_in_a: np.ndarray) -> np.ndarray:

@@ -26,7 +26,11 @@ _MIN_EDGE_CLEARANCE_PX = 2.5
 
 
 def _reindex_grid(
-    grey: np.ndarray, corners_px: np.ndarray, board: BoardSpec, camera: CameraModel
+    grey: np.ndarray,
+    corners_px: np.ndarray,
+    board: BoardSpec,
+    camera: CameraModel,
+    rays: np.ndarray | None = None,
 ) -> tuple[np.ndarray, str | None]:
     """Ids in the target frame of a full-grid detection (chessboard, circle grid).
 
@@ -48,6 +52,9 @@ def _reindex_grid(
     off somewhere, so the chessboard's margin must show plain white just
     outside the pattern (``_alternation_beyond_pattern``).
 
+    ``rays``, ``camera.pixel_rays`` of ``corners_px`` (N, 3), may be given when the caller has
+    them (the pose needs them too); they are computed otherwise.
+
     Returns
     -------
     point_ids : ndarray of int, shape (N,)
@@ -58,7 +65,9 @@ def _reindex_grid(
         trusted, else None.
     """
     obj_xy = board.object_points()[:, :2]
-    rays = camera.pixel_rays(corners_px[:, 0], corners_px[:, 1])[:, :2]
+    if rays is None:
+        rays = camera.pixel_rays(corners_px[:, 0], corners_px[:, 1])
+    rays = rays[:, :2]
     if not np.all(np.isfinite(rays)):
         return board.point_ids(), "pnp_failed"
     if _two_readings(board):
@@ -223,21 +232,33 @@ def _sample(grey: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return out
 
 
-def _square_levels(grey: np.ndarray, H: np.ndarray, board: BoardSpec, camera: CameraModel) -> tuple:
+def _square_levels(
+    grey: np.ndarray, H: np.ndarray, board: BoardSpec, camera: CameraModel
+) -> tuple[np.ndarray, np.ndarray]:
     """Mean grey level of each interior square and whether it prints black.
 
     Interior squares (not on the pattern's border) are bounded by four
     detected corners, so the homography interpolates there; each is sampled
     at nine points within its central half, away from the blurred edges.
     """
+    xy, black = _square_samples(board)
+    levels = _sample(grey, _plane_to_px(H, xy, camera)).reshape(black.size, -1)
+    # A square with a sample outside the image gives NaN; the caller skips it.
+    return levels.mean(axis=1), black
+
+
+@lru_cache(maxsize=16)
+def _square_samples(board: BoardSpec) -> tuple[np.ndarray, np.ndarray]:
+    """``_square_levels``' sample points (nine per interior square, (M * 9, 2), m) and which squares are black."""
     s = board.square_m
     j, i = (a.ravel() for a in np.mgrid[1 : board.squares_y - 1, 1 : board.squares_x - 1])
     offsets = np.array([-0.25, 0.0, 0.25]) * s
     dx, dy = (a.ravel() for a in np.meshgrid(offsets, offsets))
     xy = np.column_stack([(((i + 0.5) * s)[:, None] + dx).ravel(), (((j + 0.5) * s)[:, None] + dy).ravel()])
-    levels = _sample(grey, _plane_to_px(H, xy, camera)).reshape(i.size, dx.size)
-    # A square with a sample outside the image gives NaN; the caller skips it.
-    return levels.mean(axis=1), (i + j) % 2 == 0
+    black = (i + j) % 2 == 0
+    for a in (xy, black):
+        a.setflags(write=False)  # shared by every caller
+    return xy, black
 
 
 def _colour_contrast(grey: np.ndarray, H: np.ndarray, board: BoardSpec, camera: CameraModel) -> float:
@@ -278,10 +299,36 @@ def _alternation_beyond_pattern(
         outside the image or within ``_MIN_EDGE_CLEARANCE_PX`` of the pattern
         (the blur of a thin margin seen from afar) do not count.
     """
-    s = board.square_m
-    d = min(board.margin_mm / 1000.0, s) / 2
-    if d <= 0:
+    samples = _margin_samples(board)
+    if samples is None:
         return 0.0
+    points, splits = samples
+    # all four edges in one projection and one sampling (per edge, it cost more than the arithmetic)
+    uv = _plane_to_px(H, points, camera)
+    n_outside = len(points) // 2
+    uv, uv_edge = uv[:n_outside], uv[n_outside:]
+    levels = _sample(grey, uv)
+    levels[np.linalg.norm(uv - uv_edge, axis=1) < _MIN_EDGE_CLEARANCE_PX] = np.nan
+    worst = 0.0
+    for part in np.split(levels, splits):
+        steps = np.abs(np.diff(part))
+        steps = steps[np.isfinite(steps)]
+        if steps.size >= 2:
+            worst = max(worst, float(np.mean(steps)))
+    return worst
+
+
+@lru_cache(maxsize=16)
+def _margin_samples(board: BoardSpec) -> tuple[np.ndarray, tuple[int, ...]] | None:
+    """``_alternation_beyond_pattern``'s target-plane points, m, or None without a margin.
+
+    The samples outside the pattern, edge after edge, then the same number of points on the
+    pattern's edge beside them, (2 M, 2); and where the edges' runs of outside samples split.
+    """
+    s = board.square_m
+    d = min((board.margin_mm or 0.0) / 1000.0, s) / 2  # None only before BoardSpec sets its default
+    if d <= 0:
+        return None
     cx = (np.arange(board.squares_x) + 0.5) * s
     cy = (np.arange(board.squares_y) + 0.5) * s
     w, h = board.squares_x * s, board.squares_y * s
@@ -291,16 +338,7 @@ def _alternation_beyond_pattern(
         (np.column_stack([np.full_like(cy, -d), cy]), np.column_stack([np.zeros_like(cy), cy])),
         (np.column_stack([np.full_like(cy, w + d), cy]), np.column_stack([np.full_like(cy, w), cy])),
     ]
-    # all four edges in one projection and one sampling (per edge, it cost more than the arithmetic)
     outside = np.concatenate([o for o, _ in edges])
-    uv = _plane_to_px(H, np.concatenate([outside, np.concatenate([e for _, e in edges])]), camera)
-    uv, uv_edge = uv[: len(outside)], uv[len(outside) :]
-    levels = _sample(grey, uv)
-    levels[np.linalg.norm(uv - uv_edge, axis=1) < _MIN_EDGE_CLEARANCE_PX] = np.nan
-    worst = 0.0
-    for part in np.split(levels, np.cumsum([len(o) for o, _ in edges])[:-1]):
-        steps = np.abs(np.diff(part))
-        steps = steps[np.isfinite(steps)]
-        if steps.size >= 2:
-            worst = max(worst, float(np.mean(steps)))
-    return worst
+    points = np.concatenate([outside, np.concatenate([e for _, e in edges])])
+    points.setflags(write=False)  # shared by every caller
+    return points, tuple(int(k) for k in np.cumsum([len(o) for o, _ in edges])[:-1])

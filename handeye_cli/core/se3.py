@@ -10,6 +10,7 @@ Pure numpy: no SciPy, no OpenCV, so the CLI imports this cheaply.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -56,14 +57,16 @@ def apply_T(a_T_b: np.ndarray, points_in_b: np.ndarray) -> np.ndarray:
     """Map points ``(..., N, 3)`` in frame b into frame a."""
     a_T_b = np.asarray(a_T_b, dtype=float)
     p = np.asarray(points_in_b, dtype=float)
-    return p @ np.swapaxes(a_T_b[..., :3, :3], -1, -2) + a_T_b[..., None, :3, 3]
+    result: np.ndarray = p @ np.swapaxes(a_T_b[..., :3, :3], -1, -2) + a_T_b[..., None, :3, 3]
+    return result
 
 
 def orthonormality_error(R: np.ndarray) -> np.ndarray:
     """``|R^T R - I|_F`` per rotation (docs/errors.md#orthogonality-of-a-raw-rotation)."""
     R = np.asarray(R, dtype=float)
     eye = np.eye(3)
-    return np.linalg.norm(np.swapaxes(R, -1, -2) @ R - eye, axis=(-2, -1))
+    result: np.ndarray = np.linalg.norm(np.swapaxes(R, -1, -2) @ R - eye, axis=(-2, -1))
+    return result
 
 
 def project_to_SO3(M: np.ndarray) -> np.ndarray:
@@ -75,7 +78,8 @@ def project_to_SO3(M: np.ndarray) -> np.ndarray:
     D[..., 0] = 1.0
     D[..., 1] = 1.0
     D[..., 2] = d
-    return (U * D[..., None, :]) @ Vt
+    result: np.ndarray = (U * D[..., None, :]) @ Vt
+    return result
 
 
 def check_rotation(R: np.ndarray, name: str = "R") -> np.ndarray:
@@ -178,8 +182,10 @@ def matrix_from_euler(angles_rad: np.ndarray, seq: str) -> np.ndarray:
         raise InputError(f"Euler angles: expected 3 per pose, got {angles.shape[-1]}")
     mats = [_AXIS_FN[a.lower()](angles[..., k]) for k, a in enumerate(seq)]
     if seq.isupper():  # intrinsic: R = R1 R2 R3
-        return mats[0] @ mats[1] @ mats[2]
-    return mats[2] @ mats[1] @ mats[0]  # extrinsic: R = R3 R2 R1
+        result: np.ndarray = mats[0] @ mats[1] @ mats[2]
+        return result
+    result = mats[2] @ mats[1] @ mats[0]  # extrinsic: R = R3 R2 R1
+    return result
 
 
 def euler_from_matrix(R: np.ndarray, seq: str) -> np.ndarray:
@@ -226,15 +232,11 @@ def euler_from_matrix(R: np.ndarray, seq: str) -> np.ndarray:
 
 def _skew(v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, dtype=float)
-    z = np.zeros(v.shape[:-1])
-    return np.stack(
-        [
-            np.stack([z, -v[..., 2], v[..., 1]], -1),
-            np.stack([v[..., 2], z, -v[..., 0]], -1),
-            np.stack([-v[..., 1], v[..., 0], z], -1),
-        ],
-        -2,
-    )
+    out = np.zeros(v.shape[:-1] + (3, 3))  # filled in place: no stack of nine arrays per call
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
 
 
 skew = _skew
@@ -249,7 +251,8 @@ def matrix_from_rotvec(rotvec: np.ndarray) -> np.ndarray:
     safe = np.where(small, 1.0, theta)
     a = np.where(small, 1.0 - theta**2 / 6.0, np.sin(safe) / safe)
     b = np.where(small, 0.5 - theta**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
-    return np.eye(3) + a * K + b * (K @ K)
+    result: np.ndarray = np.eye(3) + a * K + b * (K @ K)
+    return result
 
 
 def rotvec_from_matrix(R: np.ndarray) -> np.ndarray:
@@ -277,7 +280,8 @@ def rotvec_from_quat_xyzw(q: np.ndarray) -> np.ndarray:
 
 def rotation_angle(R: np.ndarray) -> np.ndarray:
     """Rotation angle in radians, in [0, pi]."""
-    return np.linalg.norm(rotvec_from_matrix(R), axis=-1)
+    result: np.ndarray = np.linalg.norm(rotvec_from_matrix(R), axis=-1)
+    return result
 
 
 def rotation_distance(R1: np.ndarray, R2: np.ndarray) -> np.ndarray:
@@ -289,7 +293,8 @@ def rotation_distance(R1: np.ndarray, R2: np.ndarray) -> np.ndarray:
 
 def translation_distance(T1: np.ndarray, T2: np.ndarray) -> np.ndarray:
     """``|t1 - t2|`` in metres."""
-    return np.linalg.norm(np.asarray(T1)[..., :3, 3] - np.asarray(T2)[..., :3, 3], axis=-1)
+    result: np.ndarray = np.linalg.norm(np.asarray(T1)[..., :3, 3] - np.asarray(T2)[..., :3, 3], axis=-1)
+    return result
 
 
 # --- quaternions ------------------------------------------------------------
@@ -335,7 +340,7 @@ def _matrix_from_one_quat(x: float, y: float, z: float, w: float) -> np.ndarray:
     )
 
 
-def _quat_from_one_matrix(R: list) -> np.ndarray:
+def _quat_from_one_matrix(R: list[Any]) -> np.ndarray:
     """:func:`quat_xyzw_from_matrix` of one rotation (nested lists), the same arithmetic on Python floats."""
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
     tr = r00 + r11 + r22
@@ -422,7 +427,8 @@ def slerp(R0: np.ndarray, R1: np.ndarray, s: float | np.ndarray) -> np.ndarray:
     R0 = np.asarray(R0, dtype=float)
     rel = rotvec_from_matrix(np.swapaxes(R0, -1, -2) @ np.asarray(R1, dtype=float))
     s = np.asarray(s, dtype=float)[..., None]
-    return R0 @ matrix_from_rotvec(rel * s)
+    result: np.ndarray = R0 @ matrix_from_rotvec(rel * s)
+    return result
 
 
 def interpolate_T(T0: np.ndarray, T1: np.ndarray, s: float | np.ndarray) -> np.ndarray:

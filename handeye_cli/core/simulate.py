@@ -15,6 +15,7 @@ see ``camK_T_target = inv(cam0_T_camK) @ C``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -109,7 +110,7 @@ class Session:
 # --- robot poses -------------------------------------------------------------------
 
 
-def _parallel4_rotation(yaw: np.ndarray, flange_z: str) -> np.ndarray:
+def _parallel4_rotation(yaw: float | np.ndarray, flange_z: str) -> np.ndarray:
     # docs/four-dof.md: R_P = Rz(phi) (flange z up) or Rz(phi) Rx(pi) (down)
     R = se3.Rz(yaw)
     return R if flange_z == "up" else R @ se3.Rx(np.pi)
@@ -214,7 +215,8 @@ def _reported_stops(sc: Scenario, stops: np.ndarray, rng: np.random.Generator) -
 
 
 def _smoothstep(s: np.ndarray) -> np.ndarray:
-    return s * s * (3.0 - 2.0 * s)
+    result: np.ndarray = s * s * (3.0 - 2.0 * s)
+    return result
 
 
 def trajectory(stops: np.ndarray, times_s: np.ndarray, dwell_s: float, move_s: float) -> np.ndarray:
@@ -310,10 +312,11 @@ def base_T_cam0(session: Session, frame: Frame) -> np.ndarray:
     sc = session.scenario
     if sc.configuration is Configuration.eye_to_hand:
         return sc.X
-    return frame.base_T_flange @ sc.X
+    result: np.ndarray = frame.base_T_flange @ sc.X
+    return result
 
 
-def observe_objects(session: Session, frame_index: int, rng: np.random.Generator) -> list[dict]:
+def observe_objects(session: Session, frame_index: int, rng: np.random.Generator) -> list[dict[str, Any]]:
     """Objects seen by cam0 at one frame: position and principal axis in cam0, with noise.
 
     Returns plain values: ``object_id``, ``position_in_cam_m`` (3,), ``axis_in_cam`` (3,).
@@ -340,7 +343,9 @@ def reported_pose_at(session: Session, stamp_ns: int) -> np.ndarray:
     return se3.interpolate_T(session.robot_reported[j - 1], session.robot_reported[j], s)
 
 
-def observe_corners(session: Session, frame: Frame, camera: CameraModel, rng: np.random.Generator) -> dict:
+def observe_corners(
+    session: Session, frame: Frame, camera: CameraModel, rng: np.random.Generator
+) -> dict[str, Any]:
     """Board corners as a detector would report them, and the PnP board pose.
 
     Corners are the true projections plus ``corner_noise_px`` noise (8x as much

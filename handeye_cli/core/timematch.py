@@ -127,7 +127,7 @@ def estimate_time_offset(
     cost = np.empty(len(grid))
     for k, off in enumerate(grid):
         m = match_poses(
-            stamps, robot_stamps_ns, base_T_flange, max_dt_ns=np.iinfo(np.int64).max, offset_ns=off
+            stamps, robot_stamps_ns, base_T_flange, max_dt_ns=np.iinfo(np.int64).max, offset_ns=int(off)
         )
         R = m.base_T_flange[:, :3, :3]
         diff = se3.rotation_distance(R[:-1], R[1:]) - cam_angle

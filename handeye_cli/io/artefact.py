@@ -172,7 +172,9 @@ def encode_artefact(doc: dict, fmt: str, *, schema_dir: str | Path | None = None
     return yaml_codec.dump(doc)
 
 
-def write_artefact(path: str | os.PathLike[str], doc: dict, *, schema_dir: str | Path | None = None) -> None:
+def write_artefact(
+    path: str | os.PathLike[str], doc: dict, *, schema_dir: str | Path | None = None, check: bool = True
+) -> None:
     """Validate, encode in memory, then write atomically; ``-`` writes YAML to stdout.
 
     Parameters
@@ -183,6 +185,9 @@ def write_artefact(path: str | os.PathLike[str], doc: dict, *, schema_dir: str |
         The artefact (JSON-compatible, with ``schema`` and ``provenance``).
     schema_dir : str or Path, optional
         Directory of ``<kind>.v<N>.json`` files; the package's schemas by default.
+    check : bool
+        Validate first. False for a document a stage built from checked inputs, whose output the
+        tests check against its schema (``handeye detect``: 0.15 s of 200 frames' run).
 
     Raises
     ------
@@ -192,7 +197,8 @@ def write_artefact(path: str | os.PathLike[str], doc: dict, *, schema_dir: str |
     """
     stdio = _is_stdio(path)
     fmt = "yaml" if stdio else _format_of(path)
-    schema_mod.validate(doc, source=os.fspath(path), schema_dir=schema_dir)
+    if check:
+        schema_mod.validate(doc, source=os.fspath(path), schema_dir=schema_dir)
     data = encode_artefact(doc, fmt, schema_dir=schema_dir)
     if stdio:
         sys.stdout.buffer.write(data)

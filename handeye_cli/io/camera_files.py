@@ -3,8 +3,11 @@
 * ``opencv``: OpenCV FileStorage YAML (or XML by suffix), the keys OpenCV's calibration sample
   writes (``camera_matrix``, ``distortion_coefficients``, ``image_width``, ``image_height``) plus
   ``rms_px``, ``distortion_model`` (so a fisheye's 4 coefficients are not read as plumb_bob),
-  ``sigma_*`` and, for a rig camera, ``cam0_T_cam`` (4x4, m);
-* ``ros``: ROS ``camera_info`` YAML (camera_calibration_parsers layout);
+  ``sigma_method``, ``corner_sigma_px``, ``sigma_*`` (1-sigma of each parameter) and, for a rig
+  camera, ``cam0_T_cam`` (4x4, m);
+* ``ros``: ROS ``camera_info`` YAML (camera_calibration_parsers layout) plus ``rms_px``,
+  ``corner_sigma_px``, ``sigma_method`` and ``sigma`` (extra keys, which camera_calibration_parsers'
+  ``readCalibrationYml`` ignores: it looks its keys up by name), after a comment saying so;
 * ``ours``: ``cameras.yaml`` (``{cameras: [{camera_id, width_px, height_px, K, distortion_model,
   dist, cam0_T_cam, ...}]}``), every camera of a rig in one file.
 
@@ -28,6 +31,13 @@ ROS_MODELS = {
     "rational_polynomial": "rational_polynomial",
     "equidistant": "equidistant",
 }
+
+#: Keys written into a ROS camera_info file beside camera_calibration_parsers' own.
+ROS_EXTRA = ("rms_px", "corner_sigma_px", "sigma_method", "sigma")
+SIGMA_COMMENT = (
+    "sigma: 1-sigma of each parameter (px for fx fy cx cy) at the estimated corner noise, "
+    "by sigma_method (handeye docs/intrinsics.md)"
+)
 
 
 def format_of(path: Path, option: str | None) -> str:
@@ -68,6 +78,12 @@ def opencv_bytes(cam: dict, suffix: str = ".yaml") -> bytes:
     storage.write("distortion_model", cam["distortion_model"])
     storage.write("distortion_coefficients", np.asarray(cam["dist"], dtype=float).reshape(1, -1))
     storage.write("rms_px", float(cam["rms_px"]))
+    if "sigma" in cam:
+        storage.writeComment(SIGMA_COMMENT)
+        if "sigma_method" in cam:
+            storage.write("sigma_method", str(cam["sigma_method"]))
+        if "corner_sigma_px" in cam:
+            storage.write("corner_sigma_px", float(cam["corner_sigma_px"]))
     for name, value in cam.get("sigma", {}).items():
         storage.write(f"sigma_{name}", float(value))
     if "cam0_T_cam_matrix" in cam:
@@ -76,7 +92,11 @@ def opencv_bytes(cam: dict, suffix: str = ".yaml") -> bytes:
 
 
 def ros_doc(cam: dict) -> dict:
-    """One camera as a ROS ``camera_info`` YAML mapping."""
+    """One camera as a ROS ``camera_info`` YAML mapping.
+
+    The keys camera_calibration_parsers reads (it looks each up by name and ignores the rest), then
+    ``rms_px``, ``sigma_method`` and ``sigma`` (a mapping, our ``cameras.yaml`` names) when known.
+    """
     model = cam["distortion_model"]
     if model not in ROS_MODELS:
         raise InputError(
@@ -95,7 +115,16 @@ def ros_doc(cam: dict) -> dict:
         "distortion_coefficients": {"rows": 1, "cols": len(dist), "data": dist},
         "rectification_matrix": {"rows": 3, "cols": 3, "data": [float(v) for v in np.eye(3).ravel()]},
         "projection_matrix": {"rows": 3, "cols": 4, "data": [float(v) for v in P.ravel()]},
+        **{k: cam[k] for k in ROS_EXTRA if k in cam},
     }
+
+
+def ros_bytes(cam: dict) -> bytes:
+    """``ros_doc`` as YAML, after a comment saying what the extra keys are."""
+    from handeye_cli.io import yaml_codec
+
+    body = yaml_codec.dump(ros_doc(cam))
+    return (f"# {SIGMA_COMMENT}\n".encode() if "sigma" in cam else b"") + body
 
 
 def _ours_entry(cam: dict) -> dict:
@@ -124,7 +153,7 @@ def encode_cameras(path: Path, cameras: list[dict], fmt: str) -> dict[Path, byte
     out = {}
     for cam in cameras:
         p = paths[cam["camera_id"]]
-        out[p] = opencv_bytes(cam, p.suffix.lower()) if fmt == "opencv" else yaml_codec.dump(ros_doc(cam))
+        out[p] = opencv_bytes(cam, p.suffix.lower()) if fmt == "opencv" else ros_bytes(cam)
     return out
 
 

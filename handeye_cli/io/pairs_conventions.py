@@ -120,7 +120,7 @@ def convert(T: np.ndarray, covs: list | None, scale: float, invert: bool) -> tup
     if covs is None:
         return out_inv, None
     S = np.diag([1.0, 1.0, 1.0, scale, scale, scale])
-    new = []
+    new: list[np.ndarray | None] = []
     for k, cov in enumerate(covs):
         if cov is None:
             new.append(None)

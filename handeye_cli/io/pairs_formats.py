@@ -123,12 +123,17 @@ def read_opencv_pairs(data: bytes, source: str) -> RawPairs:
         ) from None
     try:
         root = fs.root()
+        if not root.isMap():
+            raise InputError(
+                f"{source}: an OpenCV FileStorage file without a top-level map (T1_0, T2_0, ...)"
+            )
         keys = set(root.keys())
         count_node = root.getNode("frameCount")
         n = int(count_node.real()) if not count_node.empty() else sum(1 for k in keys if k.startswith("T1_"))
         if n < 1:
             raise InputError(f"{source}: no T1_0/T2_0 matrices (camodocal TransformPairs file expected)")
-        robot, camera = [], []
+        robot: list[np.ndarray] = []
+        camera: list[np.ndarray] = []
         for i in range(n):
             for name, out in ((f"T1_{i}", robot), (f"T2_{i}", camera)):
                 node = root.getNode(name)
@@ -191,7 +196,8 @@ def read_pose_stream(data: bytes, source: str) -> tuple[np.ndarray, np.ndarray]:
     Comma or white space separated; lines starting with ``#`` and one
     header line of names are skipped. Quaternions are Hamilton, scalar last.
     """
-    rows, lines = [], []
+    rows: list[list[float]] = []
+    lines: list[int] = []
     for line_no, line in enumerate(_text(data, source).splitlines(), start=1):
         s = line.strip()
         if not s or s.startswith("#"):

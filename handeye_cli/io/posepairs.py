@@ -90,9 +90,9 @@ def _value(option: object) -> str | None:
 
 def convert_sides(
     raw: fmt.RawPairs, options: PairOptions, source: str
-) -> tuple[np.ndarray, list, np.ndarray, list, list]:
+) -> tuple[np.ndarray, list | None, np.ndarray, list | None, list[str]]:
     """Robot and camera poses in metres as base_T_flange and cam_T_target, covariances carried."""
-    notes = []
+    notes: list[str] = []
     robot_is = _value(options.robot_poses) or "base_T_flange"
     if robot_is not in ("base_T_flange", "flange_T_base"):
         raise InputError(f"{source}: --robot-poses {robot_is!r}: expected base_T_flange or flange_T_base")
@@ -207,7 +207,9 @@ def raw_from_table(doc: dict, source: str) -> fmt.RawPairs:
     pairs = doc.get("pairs")
     if not isinstance(pairs, list) or not pairs:
         raise InputError(f"{source}: pairs: expected a non-empty list of pose pairs")
-    P, C, stamps, cov_P, cov_C = [], [], [], [], []
+    P, C, stamps = [], [], []
+    cov_P: list[np.ndarray | None] = []
+    cov_C: list[np.ndarray | None] = []
     for i, pair in enumerate(pairs):
         if not isinstance(pair, dict) or "base_T_flange" not in pair or "cam_T_target" not in pair:
             raise InputError(f"{source}: pairs[{i}]: expected base_T_flange and cam_T_target")
@@ -281,6 +283,9 @@ def poseset_from_table(
 
 def raw_from_csv(data: bytes, source: str) -> fmt.RawPairs:
     """The CSV form of the table (quaternion or 4x4 columns; seconds), poses as written."""
+    fast = _csv_at_once(data)
+    if fast is not None:
+        return _csv_pairs(*fast)
     try:
         rows = list(csv.reader(io.StringIO(data.decode("utf-8-sig"))))
     except UnicodeDecodeError as err:
@@ -302,15 +307,10 @@ def raw_from_csv(data: bytes, source: str) -> fmt.RawPairs:
         )
     fast = _csv_poses_fast(rows[1:], len(header), quat)
     if fast is not None:
-        P, C, stamps = fast
-        return fmt.RawPairs(
-            kind=fmt.TABLE_CSV,
-            robot=P,
-            camera=C,
-            stamps_s=stamps,
-            configuration_hint="a CSV pose-pair table has no configuration; pass --configuration",
-        )
-    P, C, stamps = [], [], []  # row by row, for the message naming the first bad line
+        return _csv_pairs(*fast)
+    P: list[np.ndarray] = []  # row by row, for the message naming the first bad line
+    C: list[np.ndarray] = []
+    stamps: list[float | None] = []
     for line, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):
             raise InputError(f"{source}: line {line}: expected {len(header)} values, got {len(row)}")
@@ -332,27 +332,59 @@ def raw_from_csv(data: bytes, source: str) -> fmt.RawPairs:
         stamps.append(stamp)
     if not P:
         raise InputError(f"{source}: no pose pairs after the header")
+    return _csv_pairs(np.stack(P), np.stack(C), stamps)
+
+
+def _csv_pairs(P: np.ndarray, C: np.ndarray, stamps: list) -> fmt.RawPairs:
+    """The CSV table's pairs ``(P, C)`` (N, 4, 4) and stamps (s, or None), poses as written."""
     return fmt.RawPairs(
         kind=fmt.TABLE_CSV,
-        robot=np.stack(P),
-        camera=np.stack(C),
+        robot=P,
+        camera=C,
         stamps_s=stamps,
         configuration_hint="a CSV pose-pair table has no configuration; pass --configuration",
     )
+
+
+def _csv_at_once(data: bytes) -> tuple | None:
+    """A plain numeric CSV table (our header, numbers only) read by numpy in one call, then
+    :func:`_csv_poses_fast`; None for anything else (quotes, empty fields, a bad line), which the
+    csv module reads row by row and names the line of."""
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return None
+    head, _, body = text.partition("\n")
+    header = [h.strip() for h in head.split(",")]
+    quat = header == CSV_QUAT_COLUMNS
+    if not (quat or header == CSV_MATRIX_COLUMNS) or not body.strip():
+        return None
+    try:
+        values = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, ndmin=2, dtype=float)
+    except ValueError:
+        return None
+    if values.shape[1] != len(header):
+        return None
+    return _csv_poses_of(values, quat)
 
 
 def _csv_poses_fast(body: list[list[str]], width: int, quat: bool) -> tuple | None:
     """The CSV table's poses in one go (as ``pose_from_dict`` reads them, row by row); None when any
     row would fail a check (a missing stamp, a bad number or pose), so that the row-by-row reading
     names the line."""
-    from handeye_cli.core import se3
-
     if not body or any(len(row) != width for row in body):
         return None
     try:
         values = np.array(body, dtype=float)
     except ValueError:
         return None
+    return _csv_poses_of(values, quat)
+
+
+def _csv_poses_of(values: np.ndarray, quat: bool) -> tuple | None:
+    """:func:`_csv_poses_fast` of the table's numbers, (rows, 1 + 2 k)."""
+    from handeye_cli.core import se3
+
     stamps, poses = values[:, 0], values[:, 1:]
     if not np.all(np.isfinite(poses)):
         return None
@@ -411,21 +443,26 @@ def read_poses(
         raise InputError(
             f"{source}: --camera-poses pairs two pose streams; this file is a {kind.split(' (')[0]}"
         )
-    common = {"source": source, "provenance": provenance, "configuration": configuration, "options": options}
+
+    def from_raw(raw: fmt.RawPairs) -> dict:
+        return poseset_from_raw(
+            raw, source=source, provenance=provenance, configuration=configuration, options=options, log=log
+        )
+
     if kind == fmt.POSE_STREAM:
         from handeye_cli.io.pose_streams import poseset_from_streams
 
         return poseset_from_streams(data, source, provenance, configuration, options, log)
     if kind == fmt.OPENCV_YAML:
-        return poseset_from_raw(fmt.read_opencv_pairs(data, source), log=log, **common)
+        return from_raw(fmt.read_opencv_pairs(data, source))
     if kind == fmt.MOVEIT_JSON:
-        return poseset_from_raw(fmt.read_moveit_json(data, source), log=log, **common)
+        return from_raw(fmt.read_moveit_json(data, source))
     if kind == fmt.TABLE_CSV:
-        return poseset_from_raw(raw_from_csv(data, source), log=log, **common)
+        return from_raw(raw_from_csv(data, source))
     if kind == "yaml":
         doc = load_yaml(data, source)
         if is_pose_pair_table(doc):
-            return poseset_from_raw(raw_from_table(doc, source), log=log, **common)
+            return from_raw(raw_from_table(doc, source))
     doc = decode_artefact(data, source)
     kind = doc["schema"].split("/")[1]
     if kind not in kinds:

@@ -44,6 +44,7 @@ import struct
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -85,7 +86,7 @@ class _Recording:
     flange_frame: str
 
 
-def _stamp(value: object, where: str) -> int:
+def _stamp(value: Any, where: str) -> int:
     try:
         stamp = operator.index(value)  # ints and numpy ints; never a float rounded quietly
     except TypeError as err:
@@ -386,14 +387,28 @@ def read_manifest(path: str | os.PathLike[str]) -> dict | None:
     if target.is_dir():
         if not (target / "recording.yaml").is_file():
             return None
-        return artefact.read_artefact(target / "recording.yaml", "recording")
+        return _board_checked(artefact.read_artefact(target / "recording.yaml", "recording"), target)
     if target.suffix.lower() != ".mcap" or not target.is_file():
         return None
     try:
         with target.open("rb") as f:
             for _, _, message in make_reader(f).iter_messages(topics=[MANIFEST_TOPIC]):
                 doc = json.loads(message.data)
-                return schema_mod.validate(doc, source=f"{target}: {MANIFEST_TOPIC}", kind="recording")
+                manifest = schema_mod.validate(doc, source=f"{target}: {MANIFEST_TOPIC}", kind="recording")
+                return _board_checked(manifest, target)
     except (McapError, ValueError, OSError, struct.error) as err:
         raise InputError(f"{target}: MCAP file is truncated or corrupt ({err})") from err
     return None
+
+
+def _board_checked(manifest: dict[str, Any], target: Path) -> dict[str, Any]:
+    """The manifest, its board's semantic checks passed (a square chessboard, a size limit) or named with
+    the recording (issue 12: the board's own messages know no file)."""
+    if "board" in manifest:
+        from handeye_cli.core.board import BoardSpec
+
+        try:
+            BoardSpec.from_dict(manifest["board"])
+        except InputError as err:
+            raise InputError(f"{target}: {err}") from err
+    return manifest

@@ -26,6 +26,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeGuard, cast
 
 import jsonschema
 import jsonschema.exceptions
@@ -201,18 +202,18 @@ def _check_json_values(value: object, source: str, parts: tuple[str | int, ...] 
     # dumper refuses both; what must go is anything JSON and YAML cannot carry unchanged.
     kind = type(value)
     if kind is dict:
-        for key, item in value.items():
+        for key, item in cast(dict, value).items():
             if type(key) is not str:
                 raise InputError(f"{_where(source, parts)}: key {key!r} is not a string; quote it")
             _check_json_values(item, source, (*parts, key))
     elif kind is list:
-        for i, item in enumerate(value):
+        for i, item in enumerate(cast(list, value)):
             # plain finite numbers, the bulk of an artefact, without a call each
             if type(item) is float and math.isfinite(item) or type(item) is int:
                 continue
             _check_json_values(item, source, (*parts, i))
     elif kind is float:
-        if not math.isfinite(value):
+        if not math.isfinite(cast(float, value)):
             raise InputError(f"{_where(source, parts)}: non-finite number ({value}) is not allowed")
     elif value is not None and kind not in (str, int, bool):
         raise InputError(
@@ -247,11 +248,11 @@ class PoseRef:
     object_id: str | None = None
 
 
-def _is_pose_dict(value: object) -> bool:
+def _is_pose_dict(value: object) -> TypeGuard[dict]:
     return isinstance(value, dict) and ("translation_m" in value or "quat_xyzw" in value)
 
 
-def _is_matrix(value: object) -> bool:
+def _is_matrix(value: object) -> TypeGuard[list]:
     # A 4x4 pose is a list of rows of numbers; a stack of poses is a list of such lists or dicts.
     return (
         isinstance(value, list)

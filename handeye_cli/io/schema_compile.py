@@ -19,9 +19,15 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import referencing
 from referencing.jsonschema import DRAFT202012
+
+if TYPE_CHECKING:
+    from referencing._core import Resolver as _Resolver  # `referencing` does not export the class
+
+    Resolver = _Resolver[Any]
 
 Predicate = Callable[[object], bool]
 
@@ -90,11 +96,20 @@ def _equal(a: object, b: object) -> bool:
     return a == b
 
 
+def _any_of(tests: tuple[Predicate, ...]) -> Predicate:
+    return lambda v: any(f(v) for f in tests)
+
+
+def _bounded(bound: Any, ok: Callable[[Any, Any], bool]) -> Predicate:
+    """Numbers within the bound; other types pass (the keyword applies to numbers only)."""
+    return lambda v: not _is_number(v) or ok(v, bound)
+
+
 class _Compiler:
     def __init__(self) -> None:
         self._refs: dict[int, Predicate] = {}  # resolved URI -> predicate (recursion-safe, see _ref)
 
-    def compile(self, schema: object, resolver: referencing.Resolver) -> Predicate:
+    def compile(self, schema: object, resolver: Resolver) -> Predicate:
         if schema is True or schema == {}:
             return lambda v: True
         if schema is False:
@@ -112,7 +127,7 @@ class _Compiler:
             if not all(isinstance(n, str) and n in _TYPES for n in names):
                 raise Unsupported(f"type {schema['type']!r}")
             tests = [_TYPES[n] for n in names]
-            checks.append(tests[0] if len(tests) == 1 else lambda v, t=tuple(tests): any(f(v) for f in t))
+            checks.append(tests[0] if len(tests) == 1 else _any_of(tuple(tests)))
         checks += self._object(schema, resolver)
         checks += self._array(schema, resolver)
         checks += self._scalar(schema)
@@ -124,7 +139,7 @@ class _Compiler:
         all_checks = tuple(checks)
         return lambda v: all(f(v) for f in all_checks)
 
-    def _object(self, schema: dict, resolver: referencing.Resolver) -> list[Predicate]:
+    def _object(self, schema: dict, resolver: Resolver) -> list[Predicate]:
         out: list[Predicate] = []
         props = {k: self.compile(s, resolver) for k, s in schema.get("properties", {}).items()}
         required = tuple(schema.get("required", ()))
@@ -151,7 +166,7 @@ class _Compiler:
         out.append(check)
         return out
 
-    def _array(self, schema: dict, resolver: referencing.Resolver) -> list[Predicate]:
+    def _array(self, schema: dict, resolver: Resolver) -> list[Predicate]:
         out: list[Predicate] = []
         lo, hi = schema.get("minItems"), schema.get("maxItems")
         if lo is not None or hi is not None:
@@ -177,7 +192,7 @@ class _Compiler:
         ]
         for bound, ok in bounds:
             if bound is not None:
-                out.append(lambda v, b=bound, ok=ok: not _is_number(v) or ok(v, b))
+                out.append(_bounded(bound, ok))
         if "pattern" in schema:
             search = re.compile(schema["pattern"]).search
             out.append(lambda v: not isinstance(v, str) or search(v) is not None)
@@ -189,7 +204,7 @@ class _Compiler:
             out.append(lambda v: _equal(v, const))
         return out
 
-    def _logic(self, schema: dict, resolver: referencing.Resolver) -> list[Predicate]:
+    def _logic(self, schema: dict, resolver: Resolver) -> list[Predicate]:
         out: list[Predicate] = []
         if "$ref" in schema:
             out.append(self._ref(schema["$ref"], resolver))
@@ -212,7 +227,7 @@ class _Compiler:
             out.append(lambda v: then(v) if test(v) else other(v))
         return out
 
-    def _ref(self, ref: str, resolver: referencing.Resolver) -> Predicate:
+    def _ref(self, ref: str, resolver: Resolver) -> Predicate:
         resolved = resolver.lookup(ref)
         key = id(resolved.contents)  # the registry holds each resource once: same target, same object
         found = self._refs.get(key)

@@ -216,6 +216,24 @@ def _corner_view(o: dict, points: np.ndarray, where: str) -> CornerView:
     return CornerView(camera_id=o["camera_id"], corners_px=_frozen(corners), point_ids=_frozen(ids))
 
 
+def _poses_at_once(values: list) -> np.ndarray | None:
+    """``pose_from_dict`` of every ``{translation_m, quat_xyzw}`` in one conversion (100,000 poses in a tenth
+    of a second); None when any is of another form or would fail a check, so that the caller names it."""
+    from handeye_cli.core import se3
+
+    try:
+        t = np.array([v["translation_m"] for v in values], dtype=float)
+        q = np.array([v["quat_xyzw"] for v in values], dtype=float)
+    except (KeyError, TypeError, ValueError):
+        return None
+    n = len(values)
+    if t.shape != (n, 3) or q.shape != (n, 4) or not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
+        return None
+    if np.any(np.abs(np.linalg.norm(q, axis=-1) - 1.0) > 1e-3):
+        return None
+    return se3.make_T(se3.matrix_from_quat_xyzw(q), t)
+
+
 @dataclass(frozen=True, kw_only=True, eq=False)
 class PoseSet:
     """A pose set: the robot pose and cam0's board pose of every frame cam0 observed, as arrays.
@@ -241,18 +259,30 @@ class PoseSet:
         InputError
             No frame observed by cam0, or a pose that is not a rigid transform (named by frame).
         """
-        P, C, idx, cov = [], [], [], []
+        frames, cams = [], []
         for f in doc["frames"]:
-            obs = [o for o in f["observations"] if o["camera_id"] == REFERENCE]
-            if not obs:
-                continue
-            where = f"{source}: frames[{f['index']}]"
-            P.append(pose_from_dict(f["base_T_flange"], f"{where}.base_T_flange"))
-            C.append(pose_from_dict(obs[0]["cam_T_target"], f"{where}.cam_T_target"))
-            idx.append(int(f["index"]))
-            cov.append(obs[0].get("cov_cam_T_target"))
-        if not P:
+            obs = next((o for o in f["observations"] if o["camera_id"] == REFERENCE), None)
+            if obs is not None:
+                frames.append(f)
+                cams.append(obs)
+        if not frames:
             raise InputError(f"{source}: no frame has an observation by cam0, the reference camera")
+        P = _poses_at_once([f["base_T_flange"] for f in frames])
+        C = _poses_at_once([o["cam_T_target"] for o in cams])
+        if P is None or C is None:  # one by one, for the message naming the first bad pose
+            P = np.stack(
+                [
+                    pose_from_dict(f["base_T_flange"], f"{source}: frames[{f['index']}].base_T_flange")
+                    for f in frames
+                ]
+            )
+            C = np.stack(
+                [
+                    pose_from_dict(o["cam_T_target"], f"{source}: frames[{f['index']}].cam_T_target")
+                    for f, o in zip(frames, cams, strict=True)
+                ]
+            )
+        cov = [o.get("cov_cam_T_target") for o in cams]
         covariance = None
         if all(c is not None for c in cov):
             covariance = _frozen(_matrix(cov, (len(cov), 6, 6), f"{source}: cov_cam_T_target"))
@@ -261,9 +291,9 @@ class PoseSet:
             raw=doc,
             configuration=Configuration(doc["configuration"]),
             dof=doc.get("dof"),
-            indices=idx,
-            base_T_flange=_frozen(np.stack(P)),
-            cam_T_target=_frozen(np.stack(C)),
+            indices=[int(f["index"]) for f in frames],
+            base_T_flange=_frozen(P),
+            cam_T_target=_frozen(C),
             cov_cam_T_target=covariance,
         )
 

@@ -33,6 +33,7 @@ import io
 import math
 import re
 from collections.abc import Iterator
+from typing import Any, cast
 
 import yaml
 
@@ -51,12 +52,12 @@ class _Dumper(yaml.SafeDumper):
         return True
 
 
-def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
+def _represent_list(dumper: yaml.representer.SafeRepresenter, data: list) -> yaml.Node:
     flow = all(not isinstance(item, (list, dict)) for item in data)
     return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
 
 
-def _represent_str(dumper: yaml.SafeDumper, data: str) -> yaml.Node:
+def _represent_str(dumper: yaml.representer.SafeRepresenter, data: str) -> yaml.Node:
     # With allow_unicode PyYAML writes NEL and the Unicode line and paragraph separators raw
     # in plain scalars, and reads them back as line breaks (folded to a space); the
     # double-quoted style escapes them.
@@ -67,15 +68,16 @@ def _represent_str(dumper: yaml.SafeDumper, data: str) -> yaml.Node:
 _Dumper.add_representer(list, _represent_list)
 _Dumper.add_representer(str, _represent_str)
 
-_CDumper: type | None = None
+_CDumper: type[yaml.CSafeDumper] | None = None
 if hasattr(yaml, "CSafeDumper"):
 
-    class _CDumper(yaml.CSafeDumper):  # type: ignore[no-redef]
+    class _LibyamlDumper(yaml.CSafeDumper):
         def ignore_aliases(self, data: object) -> bool:
             return True
 
-    _CDumper.add_representer(list, _represent_list)
-    _CDumper.add_representer(str, _represent_str)
+    _LibyamlDumper.add_representer(list, _represent_list)
+    _LibyamlDumper.add_representer(str, _represent_str)
+    _CDumper = _LibyamlDumper
 
 #: Strings both emitters write alike: printable ASCII (the two analyse other code points apart).
 _ASCII_PRINTABLE = re.compile(r"[ -~]*")
@@ -206,8 +208,14 @@ def dump(doc: dict) -> bytes:
         The YAML document, ending in a newline.
     """
     fast = _CDumper is not None and _libyaml_safe(doc)
-    style = {"allow_unicode": True, "width": WIDTH, "indent": 2, "line_break": "\n", "encoding": "utf-8"}
-    if fast and _plain(doc):
+    style: dict[str, Any] = {
+        "allow_unicode": True,
+        "width": WIDTH,
+        "indent": 2,
+        "line_break": "\n",
+        "encoding": "utf-8",
+    }
+    if _CDumper is not None and fast and _plain(doc):
         # the events PyYAML's representer and serializer would make, streamed to libyaml without the
         # node tree (which takes a gigabyte for a calibration of 100,000 poses)
         stream = io.BytesIO()
@@ -215,8 +223,7 @@ def dump(doc: dict) -> bytes:
         try:
             dumper.emit(yaml.StreamStartEvent(encoding="utf-8"))
             dumper.emit(yaml.DocumentStartEvent(explicit=None, version=None, tags=None))
-            for event in _events(doc, dumper.resolve):
-                dumper.emit(event)
+            _emit(doc, dumper.emit, dumper.resolve)
             dumper.emit(yaml.DocumentEndEvent(explicit=None))
             dumper.emit(yaml.StreamEndEvent())
         finally:
@@ -237,10 +244,10 @@ def _plain(doc: object) -> bool:
         item = stack.pop()
         kind = type(item)
         if kind is dict:
-            stack.extend(item.keys())
-            stack.extend(item.values())
+            stack.extend(cast(dict, item).keys())
+            stack.extend(cast(dict, item).values())
         elif kind is list:
-            stack.extend(item)
+            stack.extend(cast(list, item))
         elif kind not in _SCALAR_TAGS:
             return False
     return True
@@ -256,36 +263,90 @@ def _float_text(value: float) -> str:
     return text.replace("e", ".0e", 1) if "." not in text and "e" in text else text
 
 
+def _scalar_text(data: object) -> str:
+    """The text the representer gives a scalar that is not a string (float, bool, None, int)."""
+    kind = type(data)
+    if kind is float:
+        return _float_text(cast(float, data))
+    if kind is bool:
+        return "true" if data else "false"
+    if data is None:
+        return "null"
+    return str(data)
+
+
+#: Tags of the scalars whose text always resolves to their own tag as a plain scalar and to a
+#: string when quoted: ``_float_text``, ``str(int)``, ``true``/``false`` and ``null`` (so their
+#: ``implicit`` flags are ``(True, False)`` without asking the resolver; the emitter test holds it).
+_SELF_RESOLVING = {
+    float: "tag:yaml.org,2002:float",
+    int: "tag:yaml.org,2002:int",
+    bool: "tag:yaml.org,2002:bool",
+    type(None): "tag:yaml.org,2002:null",
+}
+_PLAIN_ONLY = (True, False)
+
+
+def _emit(data: object, emit, resolve) -> None:
+    """Emit :func:`_events` (the same events) by direct calls: no generator per nesting level.
+
+    Through ``yield from`` every event of a corner coordinate passed six generator frames, and the
+    resolver ran for every number; writing 200 detections took 0.6 s, most of it there.
+    """
+    kind = type(data)
+    if kind is dict:
+        emit(yaml.MappingStartEvent(None, "tag:yaml.org,2002:map", True, flow_style=False))
+        for key, value in data.items():  # type: ignore[attr-defined]
+            _emit(key, emit, resolve)
+            _emit(value, emit, resolve)
+        emit(yaml.MappingEndEvent())
+        return
+    if kind is list:
+        kinds = {type(item) for item in data}  # type: ignore[attr-defined]
+        flow = not any(issubclass(k, (list, dict)) for k in kinds)
+        emit(yaml.SequenceStartEvent(None, "tag:yaml.org,2002:seq", True, flow_style=flow))
+        if kinds == {float}:  # a vector or matrix row: the bulk of detections and calibrations
+            event, float_tag, float_text = yaml.ScalarEvent, _SELF_RESOLVING[float], _float_text
+            for item in data:  # type: ignore[attr-defined]
+                emit(event(None, float_tag, _PLAIN_ONLY, float_text(item)))
+        else:
+            for item in data:  # type: ignore[attr-defined]
+                _emit(item, emit, resolve)
+        emit(yaml.SequenceEndEvent())
+        return
+    tag = _SELF_RESOLVING.get(kind)
+    if tag is None:  # strings: the resolver decides whether they need quotes
+        for string_event in _events(data, resolve):
+            emit(string_event)
+        return
+    emit(yaml.ScalarEvent(None, tag, _PLAIN_ONLY, _scalar_text(data)))
+
+
 def _events(data: object, resolve) -> Iterator[yaml.Event]:
     """The events ``_Dumper`` emits for ``data`` (aliases ignored, keys in order): the representer's
     nodes (:func:`_represent_list`, :func:`_represent_str`) as the serializer turns them into events."""
     kind = type(data)
     if kind is dict:
         yield yaml.MappingStartEvent(None, "tag:yaml.org,2002:map", True, flow_style=False)
-        for key, value in data.items():
+        for key, value in cast(dict, data).items():
             yield from _events(key, resolve)
             yield from _events(value, resolve)
         yield yaml.MappingEndEvent()
         return
     if kind is list:
-        flow = all(not isinstance(item, (list, dict)) for item in data)
+        items = cast(list, data)
+        flow = all(not isinstance(item, (list, dict)) for item in items)
         yield yaml.SequenceStartEvent(None, "tag:yaml.org,2002:seq", True, flow_style=flow)
-        for item in data:
+        for item in items:
             yield from _events(item, resolve)
         yield yaml.SequenceEndEvent()
         return
     style = None
     if kind is str:
-        text = data
-        style = '"' if any(ch in _YAML_BREAKS for ch in data) else None
-    elif kind is float:
-        text = _float_text(data)
-    elif kind is bool:
-        text = "true" if data else "false"
-    elif data is None:
-        text = "null"
+        text = cast(str, data)
+        style = '"' if any(ch in _YAML_BREAKS for ch in text) else None
     else:
-        text = str(data)
+        text = _scalar_text(data)
     tag = f"tag:yaml.org,2002:{_SCALAR_TAGS[kind]}"
     implicit = (
         tag == resolve(yaml.ScalarNode, text, (True, False)),
@@ -322,8 +383,33 @@ def load(data: bytes, source: str) -> dict:
     return doc
 
 
+#: Documents of at least this many bytes are remembered, by content, for the process's next read of the
+#: same bytes (a batch session's pose set is read by solve and again by evaluate): a pickle round trip
+#: gives fresh objects 20 times faster than parsing the YAML again.
+CACHE_MIN_BYTES = 16_384
+CACHE_ENTRIES = 8
+_parsed: dict[bytes, bytes] = {}
+
+
 def load_any(data: bytes, source: str) -> object:
     """Decode one YAML document, whatever its top level (a list of links, a scalar); see :func:`load`."""
+    if len(data) < CACHE_MIN_BYTES:
+        return _load_any(data, source)
+    import hashlib
+    import pickle
+
+    key = hashlib.blake2b(data, digest_size=20).digest()
+    hit = _parsed.get(key)
+    if hit is not None:
+        return pickle.loads(hit)
+    doc = _load_any(data, source)  # raises on bad YAML: nothing remembered
+    if len(_parsed) >= CACHE_ENTRIES:
+        _parsed.pop(next(iter(_parsed)))
+    _parsed[key] = pickle.dumps(doc, protocol=pickle.HIGHEST_PROTOCOL)
+    return doc
+
+
+def _load_any(data: bytes, source: str) -> object:
     try:
         loader = _Loader(data)  # a SafeLoader: no Python objects from tags
         try:

@@ -22,6 +22,7 @@ How the work is done:
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import io
 import json
@@ -175,14 +176,11 @@ def _run_stages(
 def invoke(args: list[str]) -> tuple[int, str]:
     """Run ``handeye ARGS`` in this process; return the exit code and the last stderr line."""
     import click
-    from typer.main import get_command
-
-    from handeye_cli.cli.app import app
 
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         try:
-            code = get_command(app).main(args, prog_name="handeye", standalone_mode=False)
+            code = _command().main(args, prog_name="handeye", standalone_mode=False)
             code = 0 if code is None else int(code)
         except click.exceptions.Exit as exit_:
             code = exit_.exit_code
@@ -194,6 +192,17 @@ def invoke(args: list[str]) -> tuple[int, str]:
             code = 3
     lines = [line for line in err.getvalue().splitlines() if line.strip()]
     return code, _one_line(lines[-1]) if lines and code else ""
+
+
+@functools.cache
+def _command():
+    """The click command of the whole CLI, built once per process: typer builds it from the signatures
+    (measured 0.16 CPU s on a loaded machine), which every stage of every session would pay again."""
+    from typer.main import get_command
+
+    from handeye_cli.cli.app import app
+
+    return get_command(app)
 
 
 def _one_line(text: str) -> str:

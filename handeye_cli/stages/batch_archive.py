@@ -108,6 +108,10 @@ def input_of(session: Session) -> tuple[str, Path]:
     return _kind_of_file(path), path
 
 
+#: The first line of an artefact as the codec writes it: ``schema: handeye/<kind>/<version>``.
+_SCHEMA_LINE = re.compile(rb"schema: handeye/([a-z_]+)/[0-9]+\r?\n")
+
+
 def _kind_of_file(path: Path) -> str:
     from handeye_cli.io import yaml_codec
     from handeye_cli.io.artefact import decode_artefact, read_bytes
@@ -121,6 +125,10 @@ def _kind_of_file(path: Path) -> str:
             kind = decode_artefact(data, str(path))["schema"].split("/")[1]
         except InputError:
             return "recording"  # a ROS 2 bag or a Foxglove recording
+        return kind if kind in STAGES_FOR else _unusable(path, kind)
+    head = _SCHEMA_LINE.match(data[:256])
+    if head:  # our artefacts open with their schema: no need to parse the rest (the stage will)
+        kind = head[1].decode()
         return kind if kind in STAGES_FOR else _unusable(path, kind)
     doc = yaml_codec.load(data, str(path))
     if isinstance(doc, dict) and "schema" in doc:

@@ -94,7 +94,7 @@ def summary_csv(rows: list[dict]) -> bytes:
 
 
 def summary_doc(rows: list[dict], jumps: list[dict], provenance: dict) -> dict:
-    counts = {}
+    counts: dict[str, int] = {}
     for row in rows:
         counts[row["status"]] = counts.get(row["status"], 0) + 1
     return {

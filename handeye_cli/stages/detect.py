@@ -12,6 +12,7 @@ from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -41,7 +42,7 @@ class DetectOptions:
 class _Task:
     stamp_ns: int
     camera_id: str
-    frame: object  # the reader's image frame: decoded in the worker
+    frame: Any  # the reader's image frame (io/readers/frames.py ImageFrame): decoded in the worker
 
 
 def _detect_task(task: _Task, board: BoardSpec, camera: CameraModel, config=None) -> dict:
@@ -70,10 +71,11 @@ def _detect_task(task: _Task, board: BoardSpec, camera: CameraModel, config=None
         return out
     if det.half_turn_ambiguous:
         out["corner_order"] = "detected"  # one of two readings; _resolve_half_turn decides
+    assert det.cam_T_target is not None and det.cov_cam_T_target is not None  # ok: a pose
     out["corners_px"] = det.corners_px.tolist()
     out["point_ids"] = [int(i) for i in det.point_ids]
     out["cam_T_target"] = pose_to_dict(det.cam_T_target)
-    out["reproj_rms_px"] = float(det.reproj_rms_px)
+    out["reproj_rms_px"] = float(det.reproj_rms_px or 0.0)
     out["cov_cam_T_target"] = det.cov_cam_T_target.tolist()
     return out
 
@@ -107,6 +109,30 @@ class _Bound:
 
     def __call__(self, task: _Task) -> dict:
         return _detect_task(task, self.board, self.cameras[task.camera_id], self.config)
+
+
+#: Modules the workers' fork server imports once, before it forks any worker: each worker then
+#: starts with OpenCV and the detectors loaded instead of importing them on its first task.
+_WORKER_PRELOAD = ("cv2", "handeye_cli.core.detect", "handeye_cli.stages.detect")
+
+
+def _pool(jobs: int) -> ProcessPoolExecutor:
+    """``jobs`` worker processes forked from a fork server that has preloaded ``_WORKER_PRELOAD``.
+
+    Forkserver, not fork: forking a process whose OpenCV or BLAS threads hold a lock deadlocks.
+    Without the preload every worker imported numpy, OpenCV and the package on its own (~0.5 CPU s
+    each); with it the server does once, while the main process reads the first frames.
+    """
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(list(_WORKER_PRELOAD))  # no effect once the server runs
+    return ProcessPoolExecutor(jobs, mp_context=context, initializer=_one_thread)
+
+
+class _Points(NamedTuple):
+    """A frame entry's points, for ``triangulate_board`` (``pnp.PointSet``)."""
+
+    corners_px: np.ndarray
+    point_ids: np.ndarray
 
 
 def _frame_indices(stamps_ns: list[int], tol_ns: int) -> list[int]:
@@ -146,9 +172,7 @@ def run(
     executor = None
     poses_future: Future | None = None
     if options.jobs > 1:
-        # forkserver, not fork: forking a process whose OpenCV or BLAS threads hold a lock deadlocks
-        context = multiprocessing.get_context("forkserver")
-        executor = ProcessPoolExecutor(options.jobs, mp_context=context, initializer=_one_thread)
+        executor = _pool(options.jobs)
         # The robot poses are read while the workers detect (the main process mostly waits for
         # them); each read opens the recording's files on its own. On 200 simulated 1280x960
         # images with 50 Hz poses (bench/bench_detect.py): 0.6-0.9 CPU s of reading 18,000 poses
@@ -195,10 +219,10 @@ def run(
         reasons = sorted({f.get("reason", "") for f in frames})
         found = _found_instead(not_found, board) if not any(r["status"] == "ok" for r in results) else None
         raise UnsolvableError(
-            f"no image has both the board and a robot pose (reasons: {', '.join(reasons)})"
+            f"{recording.source}: no image has both the board and a robot pose (reasons: {', '.join(reasons)})"
             + (f"; found instead: {found}" if found else "")
         )
-    doc = {
+    doc: dict[str, Any] = {
         "schema": schema_id("detections"),
         "configuration": configuration,
         **({"robot": robot} if robot else {}),
@@ -258,7 +282,7 @@ def _resolve_half_turn(frames: list[dict], board: BoardSpec, configuration: str)
     turned), or fails the frame with ``ambiguous_orientation`` where the
     motion cannot decide (with the reason in ``detail``).
     """
-    from handeye_cli.core.detect import Detection
+    from handeye_cli.core.pnp import Detection
     from handeye_cli.core.symmetry import half_turned, resolve_half_turn
     from handeye_cli.model import pose_from_dict
 
@@ -289,6 +313,7 @@ def _resolve_half_turn(frames: list[dict], board: BoardSpec, configuration: str)
                 ),
                 board,
             )
+            assert det.cam_T_target is not None and det.cov_cam_T_target is not None  # turned, still ok
             f["corners_px"] = det.corners_px.tolist()
             f["point_ids"] = [int(i) for i in det.point_ids]
             f["cam_T_target"] = pose_to_dict(det.cam_T_target)
@@ -303,9 +328,7 @@ def _add_stereo(
     Added to cam0's entry of every frame where both cameras found the board,
     when the rig transform ``cam0_T_cam1`` is known from the recording.
     """
-    from types import SimpleNamespace
-
-    from handeye_cli.core.detect import triangulate_board
+    from handeye_cli.core.pnp import triangulate_board
     from handeye_cli.io.views import Rig
 
     cam0_T_cam1 = Rig.from_cameras(known, source).pose("cam1")
@@ -319,9 +342,7 @@ def _add_stereo(
         if "cam0" not in pair or "cam1" not in pair:
             continue
         d0, d1 = (
-            SimpleNamespace(
-                corners_px=np.asarray(pair[c]["corners_px"]), point_ids=np.asarray(pair[c]["point_ids"])
-            )
+            _Points(np.asarray(pair[c]["corners_px"]), np.asarray(pair[c]["point_ids"]))
             for c in ("cam0", "cam1")
         )
         try:

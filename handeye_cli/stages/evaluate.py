@@ -135,7 +135,8 @@ def _comparison(
     """Each solver, with and without refinement (and vertical correction on 4-DOF), on all poses."""
     merged, _ = solve_stage.merged_constraints(doc, base.constraints)
     bare = {k: v for k, v in doc.items() if k != "constraints"}
-    rows, timings = [], []
+    rows: list[dict] = []
+    timings: list[float | None] = []
     everything = np.arange(len(data.arrays.indices))
     for solver in solvers:
         # only kronecker has the vertical correction; the others refuse 4-DOF data either way
@@ -221,7 +222,7 @@ def _metrics(calibration: dict, data: PoseData, m: dict) -> dict:
     ortho = (calibration.get("diagnostics") or {}).get("raw_orthogonality")
     if ortho is not None:
         metrics["raw_orthogonality"] = ortho
-    if "truth" in m:
+    if "truth" in m and data.truth is not None:  # measure() gives a truth only with data.truth
         metrics["error_vs_truth"] = {"source": data.truth["source"], **m["truth"]}
     return metrics
 
@@ -231,7 +232,7 @@ def _per_pose(poseset: dict, data: PoseData, m: dict, held: dict[int, dict]) -> 
     sources = {f["index"]: f["source"] for f in poseset["frames"] if "source" in f}
     rows = []
     for i, index in enumerate(data.arrays.indices):
-        row = {"index": index}
+        row: dict[str, object] = {"index": index}
         if index in sources:
             row["source"] = sources[index]
         row.update({"rot_deg": float(m["loop_rot_deg"][i]), "trans_mm": float(m["loop_trans_mm"][i])})
@@ -292,8 +293,9 @@ def run(
     refit = None
     if cv_scheme != "none" or options.curve:
         refit = cvs.refitter(poseset, data, calibration, X, Y, resolve, options.refit, source)
-    cv, held = ({}, {})
-    if cv_scheme != "none":
+    cv: dict = {}
+    held: dict[int, dict] = {}
+    if cv_scheme != "none" and refit is not None:  # refit is made whenever cross-validation runs
         cv, held = cvs.cross_validation(data, X, refit, resolve, options.cv, options.seed)
     per_pose = _per_pose(poseset, data, m, held)
     rows, timings = _comparison(poseset, data, resolve, options.solvers, source)
@@ -308,7 +310,7 @@ def run(
     }
     if cv:
         report["cross_validation"] = cv
-    if options.curve:
+    if options.curve and refit is not None:  # refit is made whenever the curve is asked for
         report["convergence"] = cvs.convergence(data, refit, resolve, options.seed)
     if options.crlb:
         report["crlb"] = crlb_section(poseset, data, calibration, resolve, X, Y)

@@ -12,6 +12,8 @@ their ratio (docs/evaluate.md#cramer-rao-bound).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from handeye_cli.convert import UNKNOWNS
@@ -82,7 +84,7 @@ def crlb_section(doc: dict, data: PoseData, calibration: dict, options, X, Y) ->
     for k, name in enumerate(UNKNOWNS[a.configuration]):
         block = bound.covariance[6 * k : 6 * k + 6, 6 * k : 6 * k + 6]
         sd = np.sqrt(np.diag(block))
-        row = {
+        row: dict[str, Any] = {
             "name": name,
             "rot_sigma_deg": [float(v) for v in np.degrees(sd[:3])],
             "trans_sigma_mm": [float(v) for v in 1e3 * sd[3:]],

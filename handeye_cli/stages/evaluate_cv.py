@@ -81,8 +81,13 @@ def resolved_with(options: solve_stage.SolveOptions) -> dict:
 def _exact(
     doc: dict, data: PoseData, options: solve_stage.SolveOptions, source: str, reason: str
 ) -> Refitter:
+    import dataclasses
+
+    # a fold's covariance is never read: no frame jackknife inside each fold (docs/noise-estimation.md)
+    fold_options = dataclasses.replace(options, covariance="model")
+
     def fit(positions):
-        X, Y, calib = solve_subset(doc, data, positions, options, source)
+        X, Y, calib = solve_subset(doc, data, positions, fold_options, source)
         d = calib["diagnostics"]
         return X, Y, d["loop_rot_rms_deg"], d["loop_trans_rms_mm"]
 
@@ -217,9 +222,32 @@ def pair_noise(data: PoseData, calibration: dict, options, X, Y) -> PairNoise:
         )
         return PairNoise(cov, robot_cov, robot_deg, robot_mm, None, None, where)
     cam_deg, cam_mm, where = _cam_sigmas(data, summary, options, robot_deg, robot_mm, X, Y)
-    cam = np.repeat([np.radians(cam_deg), cam_mm / 1e3], 3) ** 2
-    cov = np.broadcast_to(np.diag(cam), (len(a.indices), 6, 6))
+    axes = _camera_axes_sigmas(noise) if summary.get("cam_model") == "camera_axes" else None
+    if axes is not None:
+        from handeye_cli.core.solve.crlb import camera_frame_covariance
+
+        tilt, roll, lateral, depth = axes
+        cov = camera_frame_covariance(
+            a.cam_T_target[:, :3, :3],
+            np.radians([tilt, tilt, roll]),
+            1e-3 * np.array([lateral, lateral, depth]),
+        )
+        where = "the refinement's camera-frame sigmas (tilt, roll, lateral, depth)"
+    else:
+        cam = np.repeat([np.radians(cam_deg), cam_mm / 1e3], 3) ** 2
+        cov = np.broadcast_to(np.diag(cam), (len(a.indices), 6, 6))
     return PairNoise(cov, robot_cov, robot_deg, robot_mm, float(cam_deg), float(cam_mm), where)
+
+
+def _camera_axes_sigmas(noise: dict) -> tuple[float, float, float, float] | None:
+    """The refinement's camera-frame sigmas (tilt deg, roll deg, lateral mm, depth mm), or None."""
+    keys = ("cam_tilt_sigma_deg", "cam_roll_sigma_deg", "cam_lateral_sigma_mm", "cam_depth_sigma_mm")
+    values = [(noise.get(k) or {}).get("estimate") for k in keys]
+    numbers = [float(v) for v in values if v is not None]
+    if len(numbers) < len(keys):
+        return None
+    tilt, roll, lateral, depth = numbers
+    return tilt, roll, lateral, depth
 
 
 def _cam_sigmas(data: PoseData, summary: dict, options, robot_deg, robot_mm, X, Y):
@@ -237,7 +265,8 @@ def _cam_sigmas(data: PoseData, summary: dict, options, robot_deg, robot_mm, X, 
 
 def _pair_model(doc: dict, data: PoseData, calibration: dict, options, X, Y):
     """The pose-pair refinement (robot corrections eliminated in its covariance) at (X, Y), or why not."""
-    from handeye_cli.core.solve.refine import F_SCALE, linearise, robust_weights
+    from handeye_cli.core.solve.refine import F_SCALE
+    from handeye_cli.core.solve.refine_model import linearise, robust_weights
     from handeye_cli.stages.solve_refine import POSE_PAIR_LOSS
 
     a = data.arrays
@@ -400,7 +429,7 @@ def convergence(data: PoseData, refit: Refitter, options: solve_stage.SolveOptio
     """Errors after solving on the first n poses of a seeded random order, for growing n."""
     n = len(data.arrays.indices)
     order = np.random.default_rng(seed).permutation(n)
-    rows = []
+    rows: list[dict[str, object]] = []
     for size in curve_sizes(refit, n):
         try:
             X, Y, _, _ = refit.fit(order[:size])
@@ -408,7 +437,7 @@ def convergence(data: PoseData, refit: Refitter, options: solve_stage.SolveOptio
             rows.append({"n_poses": size, "refused": str(err)})
             continue
         m = measure(X, Y, data)
-        row = {"n_poses": size, "loop_rot_rms_deg": rms(m["loop_rot_deg"])}
+        row: dict[str, object] = {"n_poses": size, "loop_rot_rms_deg": rms(m["loop_rot_deg"])}
         row["loop_trans_rms_mm"] = rms(m["loop_trans_mm"])
         if "truth" in m:
             row["error_vs_truth"] = m["truth"]

@@ -123,7 +123,9 @@ def measure(X: np.ndarray, Y: np.ndarray, data: PoseData) -> dict:
     if data.corners:
         chain = ev.chain_cam_T_target(X, Y, a.base_T_flange, cfg)
         n = len(a.indices)
-        sq, count, by_camera, every = np.zeros(n), np.zeros(n), {}, []
+        sq, count = np.zeros(n), np.zeros(n)
+        by_camera: dict[str, list[np.ndarray]] = {}
+        errors: list[np.ndarray] = []
         for c in data.corners:
             in_cam = ev.corners_in_camera(c, chain)
             front = in_cam[:, 2] > 0  # a chain that puts a point behind the camera cannot project it
@@ -131,8 +133,8 @@ def measure(X: np.ndarray, Y: np.ndarray, data: PoseData) -> dict:
             sq += np.bincount(c.pose[front], weights=e**2, minlength=n)
             count += np.bincount(c.pose[front], minlength=n)
             by_camera.setdefault(c.camera.camera_id, []).append(e)
-            every.append(e)
-        every = np.concatenate(every)
+            errors.append(e)
+        every = np.concatenate(errors)
         if every.size:
             out["reproj_px"] = [float(np.sqrt(s / k)) if k else None for s, k in zip(sq, count, strict=True)]
             out["reproj_rms_px"] = rms(every)

@@ -9,6 +9,8 @@ stay with matplotlib (:mod:`handeye_cli.io.plots`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 #: Name of the plot in the report's ``plots`` list (``<prefix>_summary.png``).
@@ -36,7 +38,7 @@ def _text(img, s: str, org: tuple[int, int], scale: float = 0.4, colour=_BLACK, 
     cv2.putText(img, s, org, cv2.FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv2.LINE_AA)
 
 
-def _axes(img, x_range, y0: int, y1: int, top: float, label: str) -> callable:
+def _axes(img, x_range, y0: int, y1: int, top: float, label: str) -> Callable[[float], int]:
     """A frame with 4 y ticks from 0 to ``top``; returns value -> y pixel."""
     import cv2
 

@@ -231,6 +231,7 @@ def _select_best(kept, dropped, P, C, cfg, dof, options: FilterOptions, checks: 
     """The best ``--max-poses`` frames; the others go to ``dropped`` as not selected."""
     from handeye_cli.core import filter as core
 
+    assert options.max_poses is not None  # called only with a --max-poses below the frame count
     best = core.best_subset(P, C, cfg, options.max_poses, dof=dof)
     checks["max_poses"] = {
         "n": options.max_poses,

@@ -250,7 +250,9 @@ def _target(
     """One grasp target (the maths is in ``handeye_cli.core.grasp``)."""
     eye_in_hand = cal.configuration is Configuration.eye_in_hand
     base_T_left = s.base_T_flange if eye_in_hand else np.eye(4)
-    base_T_cam0 = base_T_left @ cal.X
+    X = cal.X
+    assert X is not None and base_T_left is not None  # refused in run() and _seen() before any target
+    base_T_cam0 = base_T_left @ X
     p = se3.apply_T(base_T_cam0, s.point_in_cam0[None])[0]
     R = base_T_cam0[:3, :3]
     axis = None if s.axis_in_cam0 is None else R @ s.axis_in_cam0
@@ -260,6 +262,7 @@ def _target(
     ws = options.workspace
     yaw_deg = None
     if dof == 4:
+        assert flange_z is not None  # run() chooses it for 4-DOF robots
         yaw, orientation_from = _yaw(axis, ws, current, orientation_from, reasons)
         yaw_deg = float(np.rad2deg(yaw))  # as chosen: a multi-turn range keeps its turn
         base_T_grasp = core.grasp_pose_4dof(p, yaw, flange_z)
@@ -288,7 +291,7 @@ def _target(
     if yaw_deg is not None:
         t["yaw_deg"] = yaw_deg
     if has_sigma:
-        J = core.position_jacobian(base_T_left, cal.X, s.point_in_cam0)
+        J = core.position_jacobian(base_T_left, X, s.point_in_cam0)
         cov = cal.covariance_X if cal.covariance_X is not None else np.zeros((6, 6))
         t["sigma_mm"] = [float(v) for v in 1e3 * core.position_sigma(J, cov, options.object_sigma_m)]
     t["orientation_from"] = orientation_from or ("current_pose" if current is not None else "default")
@@ -313,7 +316,7 @@ def _yaw(
     axis_yaw = None if axis_in_base is None else core.yaw_of_axis(axis_in_base)
     if axis_yaw is not None:
         yaw, inside = core.select_yaw(axis_yaw, rng, prefer)
-        if not inside:
+        if not inside and ws.yaw_range_deg is not None:  # without a range every yaw is inside
             other = core.wrap_angle(yaw + np.pi)
             lo, hi = ws.yaw_range_deg
             reasons.append(

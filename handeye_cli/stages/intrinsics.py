@@ -231,6 +231,13 @@ def _sigma_method_text(res: IntrinsicsResult) -> str:
     ratio = ", ".join(
         f"{n} x{res.sigma[n] / v:.1f}" for n, v in zip(res.param_names[:4], lin[:4], strict=True) if v > 0
     )
+    if res.sigma_method == "profile":
+        n = len(res.profiles)
+        cut = " (a scan ended still flat: at least this)" if any(p.truncated for p in res.profiles) else ""
+        return (
+            f"profile likelihood along the {n} weakest direction{'s' if n > 1 else ''} of the projection, "
+            f"linearised elsewhere ({ratio} the linearised sigma){cut}"
+        )
     return (
         f"{res.sigma_method} over the views where it exceeds the linearised covariance "
         f"({ratio} the linearised sigma)"

@@ -178,6 +178,8 @@ def run(doc: dict, *, source: str, options: PlanOptions, provenance: dict) -> di
     x_sig = _sigmas(x_key, plan.covariance[:6, :6])
     noise_doc: dict = {**noise_values, "source": noise_source}
     if dof == 4:
+        # plan_poses refuses a 4-DOF scenario without the height; merged_constraints gives solve's sigma
+        assert constraint is not None and constraint.sigma_m is not None
         noise_doc["height_sigma_mm"] = 1e3 * float(constraint.sigma_m)
         noise_doc["source"] += f"; height_sigma_mm: {height_source}"
     predicted: dict = {
@@ -236,7 +238,7 @@ def pose_pair_crlb(
 
     None when the bound cannot be formed (an unobservable direction).
     """
-    from handeye_cli.core.pnp import _jacobian
+    from handeye_cli.core.detect_pnp_refine import _jacobian
     from handeye_cli.core.solve.crlb import cramer_rao_bound
 
     obj, cam = sc.board.object_points(), sc.cameras[0]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -47,6 +48,7 @@ class SolveOptions:
     estimate_rig: bool = False
     systematic: str = "none"
     estimate_noise: bool = True  # variance components from the residuals; False trusts the sigmas given
+    covariance: str | None = None  # corner bundle: None is solve_refine.CORNER_COVARIANCE (frame jackknife)
 
 
 #: The reference camera's view of a pose set, as arrays: the pose set's view (handeye_cli.io.views).
@@ -56,6 +58,22 @@ PoseArrays = PoseSet
 def pose_arrays(doc: dict, source: str) -> PoseSet:
     """Robot poses and cam0 board poses of every frame that cam0 observed (InputError if none)."""
     return PoseSet.from_doc(doc, source)
+
+
+#: The motion pairs of a large pose set, chosen once for the convention check and the solve.
+_PAIRS: WeakKeyDictionary[PoseSet, np.ndarray] = WeakKeyDictionary()
+
+
+def _motion_pairs(arrays: PoseSet, pairs: str) -> str | np.ndarray:
+    """``pairs`` as the solver takes it: past ``ALL_PAIRS_MAX_FRAMES`` poses, ``all`` is the bounded set of
+    :func:`handeye_cli.core.filter.pairs.motion_pairs`, formed once per pose set (seconds at 100,000 poses)."""
+    from handeye_cli.core.filter.pairs import ALL_PAIRS_MAX_FRAMES, motion_pairs
+
+    if pairs != "all" or len(arrays.indices) <= ALL_PAIRS_MAX_FRAMES:
+        return pairs
+    if arrays not in _PAIRS:
+        _PAIRS[arrays] = motion_pairs(arrays.base_T_flange, arrays.configuration)
+    return _PAIRS[arrays]
 
 
 def merged_constraints(doc: dict, overrides: dict | None) -> tuple[dict, dict]:
@@ -79,15 +97,17 @@ def _constraint(merged: dict) -> VerticalConstraint | None:
     return VerticalConstraint(**fields) if fields else None
 
 
-def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> dict:
-    """Solve a validated pose set; return the calibration document.
+def run(
+    doc: dict, *, source: str, options: SolveOptions, provenance: dict, arrays: PoseSet | None = None
+) -> dict:
+    """Solve a validated pose set; return the calibration document (``arrays``: its view, if decoded).
 
     Raises
     ------
     InputError, UnsolvableError
         From the solver's checks, with the motion or option to add.
     """
-    arrays = pose_arrays(doc, source)
+    arrays = arrays if arrays is not None and arrays.raw is doc else pose_arrays(doc, source)
     cfg = arrays.configuration
     merged, constraint_source = merged_constraints(doc, options.constraints)
     constraint = _constraint(merged)
@@ -100,7 +120,7 @@ def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> d
             solver=options.solver,
             constraints=constraint,
             dof=dof,
-            pairs=options.pairs,
+            pairs=_motion_pairs(arrays, options.pairs),
         )
         with_corners = has_corners(doc)
         refine = True if options.refine is None else options.refine
@@ -140,8 +160,8 @@ def run(doc: dict, *, source: str, options: SolveOptions, provenance: dict) -> d
         out["vertical_correction"] = vc
     sources = {f["index"]: {"source": f["source"]} for f in doc["frames"] if "source" in f}  # file, or topic
     out["residuals"] = [
-        {"index": i, "rot_deg": float(r), "trans_mm": float(t), **sources.get(i, {})}
-        for i, r, t in zip(arrays.indices, rot_deg, trans_mm, strict=True)
+        {"index": i, "rot_deg": r, "trans_mm": t, **sources.get(i, {})}
+        for i, r, t in zip(arrays.indices, rot_deg.tolist(), trans_mm.tolist(), strict=True)
     ]
     out["observability"] = _observability(diag, result.dof)
     out["uncertainty"] = _uncertainty(cfg, refinement, vc)
@@ -247,8 +267,11 @@ CONVENTION_FIXES = {
 }
 
 
-def check_conventions(doc: dict, source: str, dof: int | None = None) -> None:
+def check_conventions(doc: dict, source: str, dof: int | None = None, pairs: str = "all") -> PoseSet:
     """`filter`'s convention diagnosis, for a pose set that has not been through it (a pose-pair table).
+
+    Returns the pose set's view, for :func:`run` (decoded once), with the motion pairs of ``pairs``
+    (the solve's) shared with it.
 
     Raises
     ------
@@ -260,11 +283,18 @@ def check_conventions(doc: dict, source: str, dof: int | None = None) -> None:
 
     arrays = pose_arrays(doc, source)
     if len(arrays.indices) < 3:
-        return  # too few for the diagnosis; the solver says what is missing
+        return arrays  # too few for the diagnosis; the solver says what is missing
     dof = dof if dof is not None else doc.get("dof")
-    diag = diagnose_conventions(arrays.base_T_flange, arrays.cam_T_target, arrays.configuration, dof=dof)
+    chosen = _motion_pairs(arrays, pairs)
+    diag = diagnose_conventions(
+        arrays.base_T_flange,
+        arrays.cam_T_target,
+        arrays.configuration,
+        dof=dof,
+        pairs=chosen if isinstance(chosen, np.ndarray) else None,
+    )
     if diag.ok:
-        return
+        return arrays
     fixes = [CONVENTION_FIXES[m] for m in diag.mistakes if m in CONVENTION_FIXES]
     hint = f"; pass {' and '.join(fixes)}" if fixes and "--" not in diag.verdict else ""
     raise InputError(f"{source}: {diag.verdict}{hint} (or --no-convention-check to solve as given)")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -25,6 +25,9 @@ POSE_PAIR_CAM_MODEL = "camera_axes"
 #: The reported covariance: the model's, scaled up to the linearised block jackknife's where that is larger
 #: (real streams whose neighbouring poses share errors; docs/solvers.md#pose-pairs-only).
 POSE_PAIR_COVARIANCE = "model_or_jackknife"
+#: The corner bundle's reported covariance: in every direction the larger of the model's and a delete-a-block
+#: jackknife's over frames, exact warm-started refits (docs/noise-estimation.md#honest-uncertainty-the-frame-jackknife).
+CORNER_COVARIANCE = "model_or_jackknife"
 
 
 def refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constraint) -> dict:
@@ -71,13 +74,13 @@ def refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constra
         robot_deg, robot_mm = options.robot_sigma_deg, options.robot_sigma_mm
     x_key, y_key = UNKNOWNS[arrays.configuration]
     sig = _transform_sigmas(x_key, y_key, r)
+    weights = r.weights if r.weights is not None else np.ones(len(arrays.indices))
+    rc = np.asarray(r.robot_corrections)  # converted in one go (100,000 poses)
     corrections = [
-        {
-            "index": i,
-            "rot_deg": [float(v) for v in np.rad2deg(c[:3])],
-            "trans_mm": [float(v) for v in 1e3 * c[3:]],
-        }
-        for i, c in zip(arrays.indices, r.robot_corrections, strict=True)
+        {"index": i, "rot_deg": rot, "trans_mm": trans}
+        for i, rot, trans in zip(
+            arrays.indices, np.rad2deg(rc[:, :3]).tolist(), (1e3 * rc[:, 3:]).tolist(), strict=True
+        )
     ]
     info = {
         "method": "maximum likelihood on the pose pairs, robot noise in the residual covariance "
@@ -93,14 +96,15 @@ def refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constra
         "robot_sigma_mm": robot_mm,
         "loss": loss,
         "covariance_from": "the model's, x "
-        f"{np.sqrt(max(r.diagnostics['jackknife_factor'], 1.0)):.3g} in sigma: the linearised block jackknife's "
+        f"{np.sqrt(max(r.diagnostics['jackknife_factor'], 1.0)):.3g} in sigma: the "
+        f"{_CHECK_WORDS.get(r.diagnostics.get('covariance_check', ''), 'data')}'s "
         f"{np.sqrt(r.diagnostics['jackknife_factor']):.3g} x the model's where above 1"
         if POSE_PAIR_COVARIANCE == "model_or_jackknife"
         else "the model's",
         "jackknife_sigma_ratio": float(np.sqrt(r.diagnostics["jackknife_factor"])),
         **{k: v for k, v in r.diagnostics.items() if isinstance(v, (int, float, str, bool))},
-        "dropped_poses": [i for i, w in zip(arrays.indices, r.weights, strict=True) if w == 0.0],
-        "downweighted_poses": [i for i, w in zip(arrays.indices, r.weights, strict=True) if 0.0 < w < 1.0],
+        "dropped_poses": [i for i, w in zip(arrays.indices, weights, strict=True) if w == 0.0],
+        "downweighted_poses": [i for i, w in zip(arrays.indices, weights, strict=True) if 0.0 < w < 1.0],
     }
     return {
         "sigmas": sig,
@@ -110,6 +114,10 @@ def refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constra
         "Y": r.Y,
         "noise": noise_report(r.noise, options),
     }
+
+
+#: The refinement's check of its covariance against the data (core/solve/refine_model.data_covariance).
+_CHECK_WORDS = {"jackknife": "linearised block jackknife", "sandwich": "block sandwich (large set)"}
 
 
 def _isotropic_equivalent(sigmas: dict, cam_deg: float, cam_mm: float) -> tuple[float, float]:
@@ -159,7 +167,8 @@ def refine_corners(
     cams = rig.entries
     index = {cid: k for k, cid in enumerate(rig.camera_ids)}
     cameras = [rig.model(cid) for cid in rig.camera_ids]
-    cam0_T_cams = rig.poses_in_order()
+    # all of them without --estimate-rig (require_complete above); unused with it
+    cam0_T_cams = [T for T in rig.poses_in_order() if T is not None]
     observations = []
     for i in arrays.indices:
         row: list = [None] * len(cams)
@@ -184,8 +193,10 @@ def refine_corners(
         systematic=options.systematic,
         loss=options.loss or CORNER_LOSS,
         estimate_noise=options.estimate_noise,
+        covariance=options.covariance or CORNER_COVARIANCE,
     )
     x_key, y_key = UNKNOWNS[arrays.configuration]
+    assert r.frame_weight is not None and r.frame_statistic is not None  # bundle_adjust sets both
     sources = {f["index"]: f["source"] for f in doc["frames"] if "source" in f}
     corrections = [
         {
@@ -209,7 +220,7 @@ def refine_corners(
         for k, i in enumerate(arrays.indices)
         if r.frame_weight[k] < 1.0
     ]
-    info = {
+    info: dict[str, Any] = {
         "method": "reprojection refinement of every camera's corners with robot priors (docs/solvers.md#corner-bundle)",
         "corner_sigma_px": float(r.corner_sigma_px),
         "corner_sigma_estimated": bool(r.corner_sigma_estimated),

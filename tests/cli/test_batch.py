@@ -59,6 +59,17 @@ def archive(tmp_path_factory) -> Path:
     return root
 
 
+@pytest.fixture(scope="module")
+def serial_run(archive, tmp_path_factory) -> tuple[Path, int]:
+    """The archive batched once with the defaults on one process: (output folder, exit code).
+
+    Shared by the tests that only read it or re-run it without changes (a re-run must not
+    write), so that the five sessions are solved once for them."""
+    out = tmp_path_factory.mktemp("serial") / "out"
+    result = run_cli(["batch", str(archive), "-o", str(out), "-j", "1"])
+    return out, result.exit_code
+
+
 def _summary(out: Path) -> list[dict]:
     return list(csv.DictReader(io.StringIO((out / "summary.csv").read_text())))
 
@@ -102,9 +113,8 @@ def test_an_archive_with_a_corrupt_file_and_a_degenerate_session_completes(archi
     assert summary["status_counts"]["ok"] == 3
 
 
-def test_rerunning_an_unchanged_archive_does_no_work(archive, tmp_path, monkeypatch):
-    out = tmp_path / "out"
-    first = run_cli(["batch", str(archive), "-o", str(out), "-j", "1"])
+def test_rerunning_an_unchanged_archive_does_no_work(archive, serial_run, monkeypatch):
+    out, first_exit_code = serial_run
     summary = (out / "summary.yaml").read_bytes()
 
     def must_not_run(*args, **kwargs):
@@ -112,7 +122,7 @@ def test_rerunning_an_unchanged_archive_does_no_work(archive, tmp_path, monkeypa
 
     monkeypatch.setattr(stage, "run_session", must_not_run)
     again = run_cli(["batch", str(archive), "-o", str(out), "-j", "1"])
-    assert again.exit_code == first.exit_code == 1
+    assert again.exit_code == first_exit_code == 1
     assert "5 up to date, 0 to run" in again.stderr
     assert (out / "summary.yaml").read_bytes() == summary
 
@@ -155,13 +165,14 @@ def test_a_pipeline_with_an_unknown_stage_is_refused(archive, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-def test_process_pool_and_dask_cluster_give_the_same_summary_bytes(archive, tmp_path):
+def test_process_pool_and_dask_cluster_give_the_same_summary_bytes(archive, serial_run, tmp_path):
     distributed = pytest.importorskip("distributed", reason="dask.distributed is the optional handeye[dask]")
     # the same command but for how the work is spread: the same output name, in three places
-    serial, pool, cluster = (tmp_path / where / "out" for where in ("serial", "pool", "dask"))
-    for folder in (serial, pool, cluster):
+    serial, serial_exit_code = serial_run
+    pool, cluster = (tmp_path / where / "out" for where in ("pool", "dask"))
+    for folder in (pool, cluster):
         folder.parent.mkdir()
-    assert run_cli(["batch", str(archive), "-o", str(serial), "-j", "1"]).exit_code == 1
+    assert serial.name == pool.name == cluster.name and serial_exit_code == 1
     assert run_cli(["batch", str(archive), "-o", str(pool), "-j", "2"]).exit_code == 1
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None

@@ -32,12 +32,19 @@ CORPUS = Path(__file__).parent.parent / "corpus"
 ROOT = Path(__file__).parent.parent.parent
 
 
-def _table(poseset: dict, invert_robot: bool, invert_camera: bool, robot_scale: float = 1.0) -> dict:
+def _table(
+    poseset: dict,
+    invert_robot: bool,
+    invert_camera: bool,
+    robot_scale: float = 1.0,
+    camera_scale: float = 1.0,
+) -> dict:
     pairs = []
     for f in poseset["frames"]:
         P = pose_from_dict(f["base_T_flange"], "base_T_flange")
         P[:3, 3] *= robot_scale
         C = pose_from_dict(f["observations"][0]["cam_T_target"], "cam_T_target")
+        C[:3, 3] *= camera_scale
         pairs.append(
             {
                 "base_T_flange": pose_to_dict(se3.invert_T(P) if invert_robot else P),
@@ -84,6 +91,15 @@ def workspace(tmp_path_factory) -> Path:
     (root / "huge_board.yaml").write_bytes(dump_yaml(huge_board))
     (root / "robot_mm.yaml").write_bytes(dump_yaml(_table(docs["poseset"], False, False, 1000.0)))
     (root / "camera_inverted.yaml").write_bytes(dump_yaml(_table(docs["poseset"], False, True)))
+    (root / "both_mm.yaml").write_bytes(dump_yaml(_table(docs["poseset"], False, False, 1000.0, 1000.0)))
+    # our folder recordings: one that lists no image, one whose manifest board is refused by its own checks
+    (root / "no_images").mkdir()
+    write_artefact(root / "no_images" / "recording.yaml", {**docs["recording"], "frames": []})
+    (root / "square_board").mkdir()
+    board = {**docs["recording"]["board"], "squares_y": docs["recording"]["board"]["squares_x"]}
+    write_artefact(
+        root / "square_board" / "recording.yaml", {**docs["recording"], "frames": [], "board": board}
+    )
     return root
 
 
@@ -160,6 +176,26 @@ CASES = [
         "top_level_list.yaml",
     ),
     ("detect-garbage", "detect {d}/garbage.mcap -o {d}/a.yaml", 2, "garbage.mcap"),
+    ("detect-no-images", "detect {d}/no_images -o {d}/a.yaml", 2, "no_images: the recording holds no images"),
+    (
+        "detect-manifest-board-refused",
+        "detect {d}/square_board -o {d}/a.yaml",
+        2,
+        "square_board: board (chessboard): 8x8 squares is square",
+    ),
+    # --- intrinsics
+    (
+        "intrinsics-no-images",
+        "intrinsics {d}/no_images -o {d}/c.yaml",
+        2,
+        "no_images: the recording holds no images",
+    ),
+    (
+        "intrinsics-manifest-board-refused",
+        "intrinsics {d}/square_board -o {d}/c.yaml",
+        2,
+        "square_board: board (chessboard): 8x8 squares is square",
+    ),
     # --- filter
     ("filter-o-is-input", "filter {d}/det.yaml -o {d}/det.yaml", 2, "is the input"),
     ("filter-o-symlink", "filter {d}/ps.yaml -o {d}/link.yaml", 2, "is the input"),
@@ -184,6 +220,19 @@ CASES = [
         "solve {d}/camera_inverted.yaml -o {d}/a.yaml",
         2,
         "--camera-poses-are target_T_cam",
+    ),
+    # mm read as m (the unit forced; unforced, the reader infers mm and says so): the convention check stops
+    (
+        "solve-robot-mm-as-m",
+        "solve {d}/robot_mm.yaml -o {d}/a.yaml --length-unit m --target-height-mm 45",
+        2,
+        "pass --length-unit mm",
+    ),
+    (
+        "solve-all-mm-as-m",
+        "solve {d}/both_mm.yaml -o {d}/a.yaml --length-unit m --camera-length-unit m --target-height-mm 45",
+        2,
+        "pass --length-unit mm",
     ),
     (
         "solve-camera-kilometres-away",
@@ -456,67 +505,3 @@ def test_grasp_default_distance_is_the_stage_constant():
     from handeye_cli.stages.grasp import MAX_DISTANCE_M
 
     assert inspect.signature(grasp).parameters["max_distance_m"].default == MAX_DISTANCE_M
-
-
-# --- the input-identity and option checks, unit by unit ------------------------------------------
-
-
-def test_check_paths_sees_through_every_spelling(tmp_path, monkeypatch):
-    from handeye_cli.cli._common import check_paths
-    from handeye_cli.errors import InputError
-
-    monkeypatch.chdir(tmp_path)
-    data = tmp_path / "k.yaml"
-    data.write_bytes(b"x")
-    (tmp_path / "sub").mkdir()
-    (tmp_path / "sym.yaml").symlink_to(data)
-    os.link(data, tmp_path / "hard.yaml")
-    rec = tmp_path / "rec"
-    rec.mkdir()
-    for out in ["k.yaml", "./k.yaml", "sub/../k.yaml", str(data), "sym.yaml", "hard.yaml"]:
-        with pytest.raises(InputError, match="is the input"):
-            check_paths([Path("k.yaml")], [Path(out)])
-    with pytest.raises(InputError, match="inside the input folder"):
-        check_paths([rec], [rec / "detections.yaml"])
-    with pytest.raises(InputError, match="holds the input"):
-        check_paths([data], [tmp_path])
-    with pytest.raises(InputError, match="its own file"):
-        check_paths([], [Path("a.yaml"), Path("./a.yaml")])
-    with pytest.raises(InputError, match="nope.yaml: no such file"):
-        check_paths([Path("nope.yaml")], [Path("out.yaml")])
-    check_paths([Path("k.yaml"), Path("-"), None], [Path("out.yaml"), Path("-"), None])  # fine
-
-
-@pytest.mark.parametrize(
-    ("args", "fragment"),
-    [
-        (["--robot-sigma-mm", "nan"], "--robot-sigma-mm nan: must be a finite number"),
-        (["--robot-sigma-mm", "-0.1"], "--robot-sigma-mm -0.1: must not be negative"),
-        (["--cam-sigma-deg", "inf"], "--cam-sigma-deg inf: must be a finite number"),
-        (["--dof", "7"], "--dof 7: must be an integer from 4 to 6"),
-    ],
-)
-def test_option_values_are_checked_before_reading(tmp_path, args, fragment):
-    # the pose file does not exist: the option is named first, as nothing is read before the checks
-    result = CliRunner().invoke(
-        app, ["solve", str(tmp_path / "k.yaml"), "-o", str(tmp_path / "c.yaml"), *args]
-    )
-    assert result.exit_code == 2
-    assert fragment in result.stderr
-
-
-def test_signed_options_may_be_negative(tmp_path):
-    result = CliRunner().invoke(
-        app,
-        ["solve", str(tmp_path / "nope.yaml"), "-o", str(tmp_path / "c.yaml"), "--target-height-mm", "-45"],
-    )
-    assert result.exit_code == 2 and "nope.yaml: no such file" in result.stderr
-
-
-def test_config_file_values_are_checked_too(tmp_path):
-    cfg = tmp_path / "cfg.yaml"
-    cfg.write_text("robot-sigma-mm: .nan\n")
-    result = CliRunner().invoke(
-        app, ["solve", str(tmp_path / "k.yaml"), "-o", str(tmp_path / "c.yaml"), "--config", str(cfg)]
-    )
-    assert result.exit_code == 2 and "--robot-sigma-mm nan" in result.stderr

@@ -68,10 +68,19 @@ def test_the_bound_is_cramer_rao_bound_of_the_set_at_the_calibration_and_its_noi
     summary = calib["diagnostics"]["refinement"]
     X = np.array(pose_from_dict(calib["flange_T_cam"], "X"))
     Y = np.array(pose_from_dict(calib["base_T_target"], "Y"))
+    # the camera noise as the default refinement models it: per-axis sigmas in the camera frame
+    assert summary["cam_model"] == "camera_axes"
+    noise = {k: v["estimate"] for k, v in calib["uncertainty"]["noise"].items() if isinstance(v, dict)}
+    tilt, roll = np.radians([noise["cam_tilt_sigma_deg"], noise["cam_roll_sigma_deg"]])
+    lateral, depth = 1e-3 * np.array([noise["cam_lateral_sigma_mm"], noise["cam_depth_sigma_mm"]])
+    cam_cov = np.zeros((len(C), 6, 6))
+    for i, R in enumerate(C[:, :3, :3]):  # R^T S R per block: the right perturbation of cam_T_target
+        cam_cov[i, :3, :3] = R.T @ np.diag([tilt, tilt, roll]) ** 2 @ R
+        cam_cov[i, 3:, 3:] = R.T @ np.diag([lateral, lateral, depth]) ** 2 @ R
     bound = cramer_rao_bound(
         P, C, EIH, X, Y,
         robot_sigma_deg=summary["robot_sigma_deg"], robot_sigma_mm=summary["robot_sigma_mm"],
-        cam_sigma_deg=summary["cam_sigma_deg"], cam_sigma_mm=summary["cam_sigma_mm"],
+        cam_covariances=cam_cov,
     )  # fmt: skip
     x_row, y_row = section["transforms"]
     assert x_row["name"] == "flange_T_cam" and y_row["name"] == "base_T_target"
@@ -87,7 +96,13 @@ def test_the_bound_is_cramer_rao_bound_of_the_set_at_the_calibration_and_its_noi
     sigma = next(t for t in calib["uncertainty"]["transforms"] if t["name"] == "flange_T_cam")
     assert rep["trans_mm"] == pytest.approx(float(np.linalg.norm(sigma["trans_sigma_mm"])), rel=1e-12)
     assert x_row["reported_over_bound"]["trans"] == pytest.approx(rep["trans_mm"] / x_row["trans_mm"])
-    assert 0.5 < x_row["reported_over_bound"]["rot"] < 2.0
+    # the refinement's covariance is the same model's inverse information, scaled up by the block
+    # jackknife's factor where that is above 1 (no pose is down-weighted here): the ratio is that factor
+    assert not summary["downweighted_poses"] and not summary["dropped_poses"]
+    factor = max(summary["jackknife_sigma_ratio"], 1.0)
+    for row in section["transforms"]:
+        assert row["reported_over_bound"]["rot"] == pytest.approx(factor, rel=1e-4)
+        assert row["reported_over_bound"]["trans"] == pytest.approx(factor, rel=1e-4)
     text = evaluate_report.summary(report)
     assert f"Cramer-Rao bound of flange_T_cam: {x_row['rot_deg']:.4f} deg, {x_row['trans_mm']:.3f} mm" in text
     assert "without --crlb" not in text and "crlb" not in _evaluate(calib, doc, cv="none", curve=False)

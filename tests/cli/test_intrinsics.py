@@ -90,7 +90,7 @@ def test_detect_takes_the_written_cameras_and_rig(calibrated, tmp_path):
 @functools.cache
 def _calibrated(model: str, seed: int):
     views, _ = synth_views(model, seed)
-    return calibrate(views, W, H, IntrinsicsOptions(model=model))  # thin_prism: bootstrap sigma, ~10 s
+    return calibrate(views, W, H, IntrinsicsOptions(model=model))  # thin_prism: profile sigma, ~20 s
 
 
 def _entry(model: str, seed: int = 3) -> tuple[dict, object]:
@@ -134,6 +134,91 @@ def test_written_files_read_back_with_the_same_projections(tmp_path, model, name
         fs.release()
 
 
+#: The keys camera_calibration_parsers' readCalibrationYml looks up (ros-perception/image_common,
+#: camera_calibration_parsers/src/parse_yml.cpp); it reads each by name and ignores any other key.
+ROS_PARSER_KEYS = (
+    "camera_name",
+    "image_width",
+    "image_height",
+    "camera_matrix",
+    "distortion_model",
+    "distortion_coefficients",
+    "rectification_matrix",
+    "projection_matrix",
+)
+
+
+def _read_like_camera_calibration_parsers(doc: dict) -> dict:
+    """readCalibrationYml in Python: its keys by name, matrices as rows x cols of data, the rest unread."""
+    out = {"camera_name": doc.get("camera_name", "unknown"), "width": int(doc["image_width"])}
+    out["height"] = int(doc["image_height"])
+    for key, shape in (
+        ("camera_matrix", (3, 3)),
+        ("rectification_matrix", (3, 3)),
+        ("projection_matrix", (3, 4)),
+    ):
+        m = doc[key]
+        assert (m["rows"], m["cols"]) == shape, key  # the C++ parser asserts the fixed sizes
+        out[key] = np.asarray(m["data"][: shape[0] * shape[1]], float).reshape(shape)
+    D = doc["distortion_coefficients"]
+    out["D"] = np.asarray(D["data"][: D["rows"] * D["cols"]], float)
+    out["distortion_model"] = doc.get("distortion_model", "plumb_bob")
+    return out
+
+
+@pytest.mark.parametrize(("model", "name"), [("plumb_bob", "camera.yaml"), ("thin_prism", "camera.xml")])
+def test_sigma_and_its_method_in_opencv_filestorage(tmp_path, model, name):
+    import cv2
+
+    entries, res = _entry(model)
+    (path,) = write_cameras(tmp_path / name, entries, "opencv")
+    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+    try:
+        assert fs.getNode("sigma_method").string() == res.sigma_method
+        assert fs.getNode("corner_sigma_px").real() == pytest.approx(res.corner_sigma_px, rel=1e-15)
+        for n in res.param_names:
+            key = f"sigma_{n}_px" if n in ("fx", "fy", "cx", "cy") else f"sigma_{n}"
+            assert fs.getNode(key).real() == pytest.approx(res.sigma[n], rel=1e-15), key
+        np.testing.assert_array_equal(fs.getNode("camera_matrix").mat(), res.K)
+        np.testing.assert_array_equal(fs.getNode("distortion_coefficients").mat().ravel(), res.dist)
+    finally:
+        fs.release()
+    cam = read_intrinsics(path, "cam0", lambda c: (W, H)).cameras["cam0"]  # and our reader still takes it
+    np.testing.assert_array_equal(cam.K, res.K)
+    np.testing.assert_array_equal(cam.dist, res.dist)
+
+
+@pytest.mark.parametrize("model", ["plumb_bob", "rational_polynomial", "equidistant"])
+def test_sigma_and_its_method_in_ros_camera_info(tmp_path, model):
+    import yaml
+
+    entries, res = _entry(model)
+    (path,) = write_cameras(tmp_path / "left_camera_info.yaml", entries, "ros")
+    text = path.read_text()
+    assert text.startswith("# sigma: 1-sigma of each parameter")
+    doc = yaml.safe_load(text)
+    assert doc["sigma_method"] == res.sigma_method and doc["rms_px"] == res.rms_px
+    assert doc["sigma"]["cx_px"] == res.sigma["cx"] and doc["sigma"]["k1"] == res.sigma["k1"]
+    assert set(doc) == {*ROS_PARSER_KEYS, "rms_px", "corner_sigma_px", "sigma_method", "sigma"}
+    ros = _read_like_camera_calibration_parsers(doc)  # what ROS reads: the estimate, unchanged
+    np.testing.assert_array_equal(ros["camera_matrix"], res.K)
+    np.testing.assert_array_equal(ros["D"], res.dist)
+    assert (ros["width"], ros["height"], ros["distortion_model"]) == (W, H, model)
+    cam = read_intrinsics(path, "cam0", lambda c: (W, H)).cameras["cam0"]
+    pts = se3.apply_T(se3.make_T(np.eye(3), [0.02, -0.03, 0.5]), views_points())
+    want = _project_cv(model, pts, res.K, res.dist)
+    np.testing.assert_allclose(cam.project(pts), want, atol=1e-9)
+
+
+def _project_cv(model: str, pts: np.ndarray, K, dist) -> np.ndarray:
+    import cv2
+
+    zero = np.zeros(3)
+    if model == "equidistant":
+        return cv2.fisheye.projectPoints(pts.reshape(-1, 1, 3), zero, zero, K, dist)[0].reshape(-1, 2)
+    return cv2.projectPoints(pts, zero, zero, K, dist)[0].reshape(-1, 2)
+
+
 def test_thin_prism_calibration_feeds_pnp_exactly(tmp_path):
     """intrinsics -> file -> the camera detect reads -> PnP, on views simulated through thin_prism."""
     import cv2
@@ -169,7 +254,8 @@ def test_thin_prism_summary_warns_about_the_principal_point():
     text = summary(Outcome(cameras={"cam0": res}, coverage=[cov]))
     assert "warning: cam0: thin_prism's cx, cy trade with a tilt of the camera frame" in text
     # the method of the 1-sigma is named, with how much wider than the linearised one it is
-    assert "1-sigma: bootstrap over the views where it exceeds the linearised covariance (fx x" in text
+    assert "1-sigma: profile likelihood along the " in text and "weakest directions of the projection" in text
+    assert "linearised elsewhere (fx x" in text
     _, plain = _entry("plumb_bob")
     plain_text = summary(Outcome(cameras={"cam0": plain}, coverage=[cov]))
     assert "tilt of the camera frame" not in plain_text
@@ -178,10 +264,10 @@ def test_thin_prism_summary_warns_about_the_principal_point():
 
 def test_sigma_method_is_written_with_the_camera(tmp_path):
     entries, res = _entry("thin_prism")
-    assert entries[0]["sigma_method"] == res.sigma_method == "bootstrap"
+    assert entries[0]["sigma_method"] == res.sigma_method == "profile"
     (path,) = write_cameras(tmp_path / "cameras.yaml", entries, "ours")
     doc = yaml_codec.load(path.read_bytes(), "cameras.yaml")
-    assert doc["cameras"][0]["sigma_method"] == "bootstrap"
+    assert doc["cameras"][0]["sigma_method"] == "profile"
     assert doc["cameras"][0]["sigma"]["cx_px"] == pytest.approx(res.sigma["cx"], rel=1e-12)
     assert _entry("plumb_bob")[0][0]["sigma_method"] == "linearised"
 

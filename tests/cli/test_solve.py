@@ -237,3 +237,67 @@ def test_default_refinement_estimates_the_robot_noise_and_says_nothing_of_a_heig
     fixed = tmp_path / "fixed.yaml"
     assert run_cli(["solve", str(poses), "-o", str(fixed), "--fixed-noise", "-q"]).exit_code == 0
     assert "noise" not in read_artefact(fixed, "calibration")["uncertainty"]
+
+
+def _bench_table(path, n: int) -> None:
+    """The CSV table of bench/bench_large.py (its own generator): noise-free, eye-in-hand, Y rotvec [3.1, 0, 0.1]."""
+    import subprocess
+    import sys
+
+    from bench.bench_large import TABLE
+
+    subprocess.run([sys.executable, "-c", TABLE, str(n), str(path)], check=True)
+
+
+def test_the_bench_chain_is_read_as_given_not_both_inverted(tmp_path):
+    # issue 12: "both inverted" was reported on a 12-pose eye-in-hand table of this chain (the board's
+    # z turned down, half the targets behind the camera: cheirality undecided). Not reproduced on this
+    # tree (the bench's table at 10 to 1,000 poses, 300 seeds at 12 poses, noise-free and noisy); held here.
+    for n in (12, 40):
+        table, out = tmp_path / f"pairs{n}.csv", tmp_path / f"calib{n}.yaml"
+        _bench_table(table, n)
+        for stage in (["solve"], ["filter"]):
+            result = run_cli([*stage, str(table), "-o", str(out), "--configuration", "eye_in_hand", "-q"])
+            assert result.exit_code == 0, result.stderr
+            assert "inverted" not in result.stderr
+        calib = read_artefact(tmp_path / f"calib{n}.yaml", "poseset")  # the filter's output, last written
+        assert len(calib["frames"]) == n
+
+
+def test_a_csv_table_reads_at_once_as_row_by_row_and_a_bad_line_is_named(tmp_path):
+    from handeye_cli.io.posepairs import _csv_poses_fast, raw_from_csv
+
+    table = tmp_path / "pairs.csv"
+    _bench_table(table, 30)
+    data = table.read_bytes()
+    fast = raw_from_csv(data, "pairs.csv")  # numpy in one call
+    rows = [line.split(",") for line in data.decode().splitlines()[1:]]
+    slow = _csv_poses_fast(rows, len(rows[0]), True)  # the csv module's rows
+    np.testing.assert_array_equal(fast.robot, slow[0])
+    np.testing.assert_array_equal(fast.camera, slow[1])
+    assert fast.stamps_s == slow[2]
+    lines = data.decode().splitlines()
+    lines[7] = lines[7].replace(",", ",x", 1)
+    table.write_text("\n".join(lines) + "\n")
+    result = run_cli(["solve", str(table), "-o", str(tmp_path / "c.yaml"), "--configuration", "eye_in_hand"])
+    assert result.exit_code == 2 and "pairs.csv: line 8: not a number" in result.stderr, result.stderr
+
+
+def test_a_large_table_solves_with_the_sampled_check_and_refinement(tmp_path):
+    from handeye_cli.core.filter.conventions import SAMPLE_FRAMES
+    from handeye_cli.core.solve.refine import SANDWICH_MIN_POSES, SUBSAMPLE_POSES
+
+    n = max(SAMPLE_FRAMES, SANDWICH_MIN_POSES, SUBSAMPLE_POSES) + 500
+    table, out = tmp_path / "pairs.csv", tmp_path / "calib.yaml"
+    _bench_table(table, n)
+    result = run_cli(["solve", str(table), "-o", str(out), "--configuration", "eye_in_hand", "-q"])
+    assert result.exit_code == 0, result.stderr
+    calib = read_artefact(out, "calibration")
+    ref = calib["diagnostics"]["refinement"]
+    assert ref["start"] == f"{SUBSAMPLE_POSES} evenly spaced poses, then {n}"
+    assert ref["covariance_check"] == "sandwich" and ref["status"] == 1
+    X = pose_from_dict(calib["flange_T_cam"], "X")
+    X_true = se3.make_T(se3.matrix_from_rotvec([0.1, -0.2, 1.5]), [0.04, -0.06, 0.09])
+    assert np.degrees(se3.rotation_distance(X[:3, :3], X_true[:3, :3])) < 1e-9  # noise-free: exact
+    assert 1e3 * se3.translation_distance(X, X_true) < 1e-9
+    assert len(calib["residuals"]) == n

@@ -34,3 +34,13 @@ def test_perturb_is_a_left_rotation_and_an_added_translation():
     np.testing.assert_allclose(T[:3, :3], se3.matrix_from_rotvec(d[:3]) @ T0[:3, :3], atol=1e-12)
     np.testing.assert_allclose(T[:3, 3], T0[:3, 3] + d[3:], atol=1e-12)
     np.testing.assert_allclose(chain.perturb(T0, np.zeros(6)), T0, atol=1e-15)
+
+
+def test_the_chain_takes_a_configuration_by_its_name_too():
+    """A name read from an artefact ("eye_to_hand") must not fall through to the eye-in-hand chain."""
+    rng = np.random.default_rng(5)
+    X, Y, P = _random_T(rng), _random_T(rng), _random_T(rng, 3)
+    for configuration in Configuration:
+        C = chain.cam_T_target(configuration, X, Y, P)
+        np.testing.assert_allclose(chain.cam_T_target(configuration.value, X, Y, P), C, atol=0)
+        np.testing.assert_allclose(chain.base_T_flange(configuration.value, X, Y, C), P, atol=1e-9)

@@ -7,6 +7,7 @@ import pytest
 
 from handeye_cli.core import influence as inf
 from handeye_cli.core import se3
+from handeye_cli.core.chain import cam_T_target
 from handeye_cli.core.solve.refine import refine
 from handeye_cli.core.solve.vertical import VerticalConstraint
 from handeye_cli.model import Configuration
@@ -40,7 +41,7 @@ def _scene(rng, configuration, n, noise, dof=6):
         else:
             w[:, 2] = rng.normal(0, np.radians(ROBOT_DEG) * noise, n)
         P = inf.perturb_left(P_true, w)  # reported = true moved by the robot's error
-    C = inf.chain(X, Y, P_true, configuration)
+    C = cam_T_target(configuration, X, Y, P_true)
     if noise:
         e = np.concatenate(
             [rng.normal(0, np.radians(CAM_DEG) * noise, (n, 3)), rng.normal(0, CAM_MM / 1e3 * noise, (n, 3))],

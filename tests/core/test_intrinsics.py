@@ -7,8 +7,6 @@ board poses cover the image with tilts up to 50 deg.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
 
@@ -252,12 +250,13 @@ def test_plumb_bob_keeps_the_linearised_sigma():
 
 
 def test_thin_prism_sigma_is_resampled_and_wider_along_the_tilt(monkeypatch):
-    # fast variant (12 bootstrap draws instead of 40); the 20-seed NEES is the slow test below
+    # the bootstrap, no longer thin_prism's default (the profile is: test_intrinsics_profile.py), on 12 draws
     from handeye_cli.core import intrinsics_resample
 
     monkeypatch.setattr(intrinsics_resample, "BOOTSTRAP_REPLICATES", 12)
     views, truth = synth_views("thin_prism", 204)
-    res = calibrate(views, W, H, IntrinsicsOptions(model="thin_prism", drop_outliers=False))
+    opts = IntrinsicsOptions(model="thin_prism", drop_outliers=False, sigma_method="bootstrap")
+    res = calibrate(views, W, H, opts)
     assert res.sigma_method == "bootstrap"
     lin = np.sqrt(np.diag(res.cov_linearised))
     sig = np.array([res.sigma[n] for n in res.param_names])
@@ -265,46 +264,6 @@ def test_thin_prism_sigma_is_resampled_and_wider_along_the_tilt(monkeypatch):
     assert sig[2] > 2.0 * lin[2] and sig[3] > 2.0 * lin[3], (sig[:4], lin[:4])  # cx, cy: the tilt
     with pytest.raises(InputError):
         IntrinsicsOptions(model="thin_prism", sigma_method="delta")
-
-
-@functools.cache
-def _thin_prism_nees_20_seeds() -> tuple[np.ndarray, np.ndarray]:
-    """Projection NEES/dof of thin_prism over seeds 200-219: with the reported (bootstrap) and the
-    linearised covariance, from the same fits (about 12 s CPU a seed)."""
-    import dataclasses
-
-    from handeye_cli.core.intrinsics import projection_nees
-
-    reported, linearised = [], []
-    for seed in range(200, 220):
-        views, truth = synth_views("thin_prism", seed)
-        res = calibrate(views, W, H, IntrinsicsOptions(model="thin_prism", drop_outliers=False))
-        assert res.sigma_method == "bootstrap"
-        for out, r in ((reported, res), (linearised, dataclasses.replace(res, cov=res.cov_linearised))):
-            e, dof = projection_nees(r, truth, central_rays("thin_prism"))
-            out.append(e / dof)
-    return np.array(reported), np.array(linearised)
-
-
-@pytest.mark.slow
-def test_thin_prism_bootstrap_sigma_is_less_optimistic_than_the_linearised_20_seeds():
-    reported, linearised = _thin_prism_nees_20_seeds()
-    # measured: median 1.57 against 2.41, mean 5.96 against 37.8 (docs/intrinsics.md)
-    assert np.median(reported) < 0.8 * np.median(linearised), (reported, linearised)
-    assert np.mean(reported) < 0.3 * np.mean(linearised)
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="thin_prism's bootstrap sigma is still optimistic (median projection NEES/dof 1.57, mean 5.96 "
-    "over seeds 200-219; the linearised: 2.41 and 37.8): a few seeds' frames tilt further than resampling "
-    "the views shows (docs/intrinsics.md)",
-)
-def test_thin_prism_reported_sigma_nees_20_seeds():
-    # heavy-tailed like rational_polynomial's: the median is asserted against the 0.7-1.4 target
-    reported, _ = _thin_prism_nees_20_seeds()
-    assert 0.7 <= float(np.median(reported)) <= 1.4, reported
 
 
 def test_equidistant_recovers_a_fisheye():

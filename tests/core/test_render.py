@@ -268,3 +268,82 @@ def test_pixels_beyond_the_lens_field_show_background() -> None:
 def test_importing_the_core_modules_does_not_load_opencv() -> None:
     code = "import sys, handeye_cli.core.render; assert 'cv2' not in sys.modules, 'cv2 imported'"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# A camera of its own (no other test renders with these intrinsics), small so that renders are cheap.
+CULL_CAMERA = CameraModel(
+    camera_id="cam0",
+    width_px=320,
+    height_px=240,
+    K=np.array([[251.3, 0.0, 160.4], [0.0, 250.9, 119.8], [0.0, 0.0, 1.0]]),
+    dist=np.array([-0.2, 0.05, 5e-4, -3e-4, -0.01]),
+    distortion_model="plumb_bob",
+)
+CULL_POSES = {
+    "tilted": look_at_board(CHARUCO, Rx(0.5) @ Ry(-0.35) @ Rz(0.3), [0.02, -0.01, 0.7]),
+    "at_the_edge": look_at_board(CHARUCO, Rx(0.2) @ Rz(0.1), [0.45, 0.0, 0.9]),
+    "overfilling": look_at_board(CHARUCO, Ry(0.2), [0.0, 0.0, 0.15]),
+    "grazing": look_at_board(CHARUCO, Rx(1.4), [0.0, 0.0, 0.5]),
+    "back": look_at_board(CHARUCO, Ry(np.pi), [0.0, 0.0, 0.8]),
+    "reaching_behind": look_at_board(CHARUCO, Rx(1.3), [0.0, 0.05, 0.08]),
+}
+
+
+def test_the_culled_geometry_gives_the_pixels_of_the_full_pass(
+    monkeypatch: pytest.MonkeyPatch, charuco_texture: tuple[np.ndarray, np.ndarray]
+) -> None:
+    """Only blocks of samples near the plate are intersected and only the box around the hits reads
+    the print; with every block intersected and the whole image read, the pixels are the same."""
+    from handeye_cli.core import render, render_geometry
+
+    def images() -> dict[str, np.ndarray]:
+        return {
+            name: render_view(CULL_CAMERA, T, CHARUCO, *charuco_texture, rng=np.random.default_rng(7))
+            for name, T in CULL_POSES.items()
+        }
+
+    fast = images()
+    whole = render_geometry.sample_geometry
+
+    def full_pass(*args: object) -> tuple[np.ndarray, np.ndarray, tuple[slice, slice] | None]:
+        tex_map, hit, box = whole(*args)  # type: ignore[arg-type]
+        return tex_map, hit, None if box is None else (slice(0, hit.shape[0]), slice(0, hit.shape[1]))
+
+    monkeypatch.setattr(
+        render_geometry, "_blocks_near_plate", lambda bounds, *_: np.ones(bounds.shape[:2], dtype=bool)
+    )
+    monkeypatch.setattr(render, "sample_geometry", full_pass)
+    slow = images()
+    for name in CULL_POSES:
+        np.testing.assert_array_equal(fast[name], slow[name], err_msg=name)
+    # not trivially equal: the print shows (paper and ink) where the board faces the camera
+    assert np.ptp(fast["tilted"]) > 150 and np.ptp(fast["overfilling"]) > 150
+    assert not np.array_equal(fast["back"], fast["tilted"])
+
+
+def test_the_rays_of_a_camera_are_computed_once(
+    monkeypatch: pytest.MonkeyPatch, charuco_texture: tuple[np.ndarray, np.ndarray]
+) -> None:
+    calls: list[int] = []
+    original = CameraModel.pixel_rays
+
+    def counted(self: CameraModel, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        calls.append(np.size(u))
+        return original(self, u, v)
+
+    monkeypatch.setattr(CameraModel, "pixel_rays", counted)
+
+    def camera(k1: float) -> CameraModel:  # a new object each time
+        return CameraModel(
+            camera_id="cam1", width_px=160, height_px=120, K=np.array([[130.7, 0, 80.2], [0, 130.1, 59.6], [0, 0, 1]]),
+            dist=np.array([k1, 0.01, 0.0, 0.0]), distortion_model="plumb_bob",
+        )  # fmt: skip
+
+    T = CULL_POSES["tilted"]
+    first = render_view(camera(-0.1), T, CHARUCO, *charuco_texture, rng=np.random.default_rng(5))
+    assert calls, "the first render back-projects the grid"
+    n = len(calls)
+    again = render_view(camera(-0.1), T, CHARUCO, *charuco_texture, rng=np.random.default_rng(5))
+    assert len(calls) == n and np.array_equal(first, again)  # an equal camera: its rays are kept
+    other = render_view(camera(-0.12), T, CHARUCO, *charuco_texture, rng=np.random.default_rng(5))
+    assert len(calls) > n and not np.array_equal(first, other)  # other intrinsics, other rays

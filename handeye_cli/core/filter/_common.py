@@ -114,10 +114,19 @@ def _solve_chain(
     SO(3) projection, as :func:`handeye_cli.core.solve.vertical.solve_vertical` does.
     """
     A, B, _ = _motions(base_T_flange, cam_T_target, configuration, pairs)
+    fit = _solve_motions(base_T_flange, cam_T_target, A, B, configuration, dof)
+    return None if fit is None else fit[:2]
+
+
+def _solve_motions(
+    P: np.ndarray, C: np.ndarray, A: np.ndarray, B: np.ndarray, configuration: Configuration, dof: int
+) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """``(X, Y, L)`` of the scaled Kronecker system over the motions ``A, B`` of the poses ``P, C``
+    (``L`` its length scale, m), or None if undetermined: :func:`_solve_chain` from motions already formed."""
     fixed_rows = None
     Q = None
     if dof == 4:
-        u = unobservable_direction(base_T_flange, configuration)
+        u = unobservable_direction(P, configuration)
         Q = orthonormal_complement(u)
         L = float(np.sqrt(np.mean(np.sum(A[:, :3, 3] ** 2, axis=-1))))
         if _height_change_rms(A, u) <= HEIGHT_CHANGE_RTOL * L:
@@ -129,7 +138,7 @@ def _solve_chain(
     if sol.diagnostics["solved_rank"] < sol.diagnostics["solved_unknowns"]:
         return None
     X = se3.make_T(sol.R, sol.t)
-    return X, y_from_x(X, base_T_flange, cam_T_target, configuration)
+    return X, y_from_x(X, P, C, configuration), sol.length_scale_m
 
 
 def _scaled_system(A: np.ndarray, B: np.ndarray, Q: np.ndarray, L: float | None = None) -> np.ndarray:

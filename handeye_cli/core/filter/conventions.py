@@ -14,14 +14,14 @@ from handeye_cli.core.filter._common import (
     RESIDUAL_FLOOR,
     UNIT_RATIO_TOL,
     _robot_dof,
-    _solve_chain,
+    _solve_motions,
 )
 from handeye_cli.core.filter.observability import SV_FAILURE, nontrivial_check
 from handeye_cli.core.filter.pairs import motion_pairs
 from handeye_cli.core.motions import check_pose_pairs, relative_motions, screw_invariants
 from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import loop_residuals
-from handeye_cli.core.solve.kronecker import length_scale
+from handeye_cli.errors import InputError
 
 #: A flange or a camera this far or more (metres) from its reference is no calibration cell: millimetres.
 MM_SUSPECT_M = 20.0
@@ -154,28 +154,28 @@ def _near(value: float, target: float) -> bool:
 
 
 def _reading(
-    P: np.ndarray,
-    C: np.ndarray,
+    poses: dict[bool, tuple[np.ndarray, np.ndarray]],
+    motions: dict[bool, tuple[np.ndarray, np.ndarray]],
     configuration: Configuration,
     dof: int,
-    pairs: np.ndarray,
     robot_inv: bool,
     camera_inv: bool,
 ) -> ConventionReading:
+    """The reading's fit; ``poses[inverted] = (P, C)`` and ``motions[inverted] = (A, B)`` as given or
+    inverted, formed once for the four readings (each side's motions depend on its own poses only)."""
     words = {
         (False, False): "as given",
         (True, False): "robot poses inverted",
         (False, True): "camera poses inverted",
         (True, True): "robot and camera poses inverted",
     }[(robot_inv, camera_inv)]
-    P_r = se3.invert_T(P) if robot_inv else P
-    C_r = se3.invert_T(C) if camera_inv else C
-    fit = _solve_chain(P_r, C_r, configuration, dof, pairs)
+    P_r, C_r = poses[robot_inv][0], poses[camera_inv][1]
+    fit = _solve_motions(P_r, C_r, motions[robot_inv][0], motions[camera_inv][1], configuration, dof)
     if fit is None:
         return ConventionReading(robot_inv, camera_inv, words, np.inf, np.inf, np.inf)
     rot_deg, trans_mm = loop_residuals(fit[0], fit[1], P_r, C_r, configuration)
     hand, world = (fit[0], fit[1]) if configuration is Configuration.eye_in_hand else (fit[1], fit[0])
-    L = length_scale(relative_motions(P_r, C_r, configuration, pairs)[0])
+    L = fit[2]
     residual = float(np.sqrt(np.mean(np.radians(rot_deg) ** 2 + (trans_mm / 1e3 / L) ** 2)))
     return ConventionReading(
         robot_inverted=robot_inv,
@@ -195,6 +195,7 @@ def diagnose_conventions(
     configuration: Configuration,
     *,
     dof: int | None = None,
+    pairs: np.ndarray | None = None,
 ) -> ConventionDiagnosis:
     """Find inverted poses, a swapped configuration or millimetres for metres (docs/invariants-and-conventions.md).
 
@@ -237,6 +238,11 @@ def diagnose_conventions(
         ``eye_in_hand`` or ``eye_to_hand`` as given.
     dof : {6, 4}, optional
         Robot model; ``None`` detects 4 when every rotation is about base z.
+    pairs : ndarray, shape (M, 2), int, optional
+        The frame pairs of the motions; default :func:`handeye_cli.core.filter.pairs.motion_pairs` (a
+        caller that solves next passes the pairs it solves with, chosen once). Past ``SAMPLE_FRAMES``
+        frames the readings are solved on an evenly spaced sample of them (its own pairs), the
+        cheirality checked on every frame.
 
     Returns
     -------
@@ -249,30 +255,40 @@ def diagnose_conventions(
     InputError
         On malformed poses or a bad ``dof``.
     """
-    P, C = check_pose_pairs(base_T_flange, cam_T_target)
     configuration = Configuration(configuration)
+    P, C, sampled = _checked_sample(base_T_flange, cam_T_target)
     dof_used, _, _ = _robot_dof(P, dof)
-    pairs = motion_pairs(P, configuration)
+    if pairs is None or sampled is not None:
+        pairs = motion_pairs(P, configuration)
+    pairs = np.asarray(pairs, dtype=int)
     A, B, _ = relative_motions(P, C, configuration, pairs)
     ratio = _pitch_ratio(A, B)
     P, C, unit_note, mistakes = _units(P, C, ratio)
     parts: list[str] = [unit_note] if mistakes else []
-
+    if mistakes:  # a side rescaled to metres: its motions with it
+        A, B, _ = relative_motions(P, C, configuration, pairs)
+    P_inv, C_inv = se3.invert_T(P), se3.invert_T(C)
+    poses = {False: (P, C), True: (P_inv, C_inv)}
+    motions = {False: (A, B), True: relative_motions(P_inv, C_inv, configuration, pairs)[:2]}
     readings = {
-        (r, c): _reading(P, C, configuration, dof_used, pairs, r, c)
+        (r, c): _reading(poses, motions, configuration, dof_used, r, c)
         for r in (False, True)
         for c in (False, True)
     }
-    in_front = float(np.mean(C[:, 2, 3] > 0))
+    C_all = (
+        C if sampled is None else np.asarray(cam_T_target, dtype=float)
+    )  # every frame's side of the camera
+    in_front = float(np.mean(C_all[:, 2, 3] > 0))
+    board_z = -np.einsum("ni,ni->n", C_all[:, :3, 2], C_all[:, :3, 3])  # z of the camera in the target frame
     if in_front == 0.0:
         cheirality = "inverted"
-    elif in_front == 1.0 and np.all(se3.invert_T(C)[:, 2, 3] < 0):
+    elif in_front == 1.0 and np.all(board_z < 0):
         cheirality = "as given"
     else:
         cheirality = "undecided"
     geometric = [
         f
-        for f in nontrivial_check(P, C, configuration, dof=dof_used).failures
+        for f in nontrivial_check(P, C, configuration, dof=dof_used, pairs=pairs).failures  # type: ignore[arg-type]
         if not f.startswith(SV_FAILURE)
     ]
     if geometric:
@@ -289,6 +305,29 @@ def diagnose_conventions(
         mistakes=tuple(mistakes),
         verdict="; ".join(parts) if parts else "as given",
     )
+
+
+#: Larger sets are diagnosed on this many evenly spaced frames: the readings differ by orders of magnitude
+#: in residual, which a thousand frames show as well as a hundred thousand (four solves of these in 0.2 s).
+SAMPLE_FRAMES = 1000
+
+
+def _checked_sample(
+    base_T_flange: np.ndarray, cam_T_target: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The poses checked (:func:`check_pose_pairs`), or past ``SAMPLE_FRAMES`` frames an evenly spaced
+    sample of them (and its indices); a bad pose in the sample is named by its index in the whole set."""
+    P, C = np.asarray(base_T_flange), np.asarray(cam_T_target)
+    n = P.shape[0] if P.ndim == 3 else 0
+    if n <= SAMPLE_FRAMES or P.shape != (n, 4, 4) or C.shape != P.shape:
+        return (*check_pose_pairs(base_T_flange, cam_T_target), None)
+    pick = np.unique(np.linspace(0, n - 1, SAMPLE_FRAMES).round().astype(int))
+    try:
+        P, C = check_pose_pairs(P[pick], C[pick])
+    except InputError:
+        check_pose_pairs(base_T_flange, cam_T_target)  # the message with the index in the whole set
+        raise
+    return P, C, pick
 
 
 def _median_length(T: np.ndarray) -> float:

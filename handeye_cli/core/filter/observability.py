@@ -16,13 +16,12 @@ from handeye_cli.core.filter._common import (
     _height_change_rms,
     _motions,
     _robot_dof,
-    _scaled_system,
     _translation_basis,
 )
 from handeye_cli.core.motions import AxisSpread, check_pose_pairs
 from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import PARALLEL_SPREAD_DEG
-from handeye_cli.core.solve.kronecker import orthonormal_complement
+from handeye_cli.core.solve.kronecker import orthonormal_complement, reduced_scaled_system
 from handeye_cli.core.solve.vertical import HEIGHT_CHANGE_RTOL, unobservable_direction
 
 #: How the numerical test's failure begins; the others are conditions on the robot motion alone.
@@ -262,7 +261,7 @@ def nontrivial_check(
             )
     Q = _translation_basis(P, configuration, dof_used)
     if L > 0:
-        _, s, Vt = np.linalg.svd(_scaled_system(A, B, Q), full_matrices=False)
+        _, s, Vt = np.linalg.svd(reduced_scaled_system(A, B, Q), full_matrices=False)  # 12 rows, not 12 M
         rel = s / s[0]
         weakest = _describe_weakest(Vt[-1], Q, x_frame)
     else:

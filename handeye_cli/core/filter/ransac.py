@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -124,7 +125,14 @@ LOOP_MEDIANS = 5.0
 class _Scorer:
     """Loop-residual scores of every frame against a chain, in units of the (possibly widened) tolerances."""
 
-    def __init__(self, P, C, configuration, angle_tol_deg: float, pitch_tol_mm: float) -> None:
+    def __init__(
+        self,
+        P: np.ndarray,
+        C: np.ndarray,
+        configuration: Configuration,
+        angle_tol_deg: float,
+        pitch_tol_mm: float,
+    ) -> None:
         self.P, self.C, self.configuration = P, C, configuration
         self.given = (angle_tol_deg, pitch_tol_mm)
         self.tol = [angle_tol_deg, pitch_tol_mm]
@@ -259,7 +267,7 @@ def ransac_frames(
 
 
 def _draw_samples(
-    scorer: _Scorer, dof_used: int, rng: np.random.Generator, iterations: int, tolerances: dict
+    scorer: _Scorer, dof_used: int, rng: np.random.Generator, iterations: int, tolerances: dict[str, Any]
 ) -> tuple[np.ndarray | None, int]:
     """The MSAC loop: the inlier mask of the best sample (None if none passed) and the samples drawn.
 
@@ -319,7 +327,7 @@ def _refit_consensus(
 
 
 def _readmit_near_misses(
-    scorer: _Scorer, dof_used: int, inliers: np.ndarray, result: tuple
+    scorer: _Scorer, dof_used: int, inliers: np.ndarray, result: tuple[Any, ...]
 ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Score each near miss again with itself in the fit; keep it when it and every inlier then pass.
 

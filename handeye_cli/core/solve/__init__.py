@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -29,7 +30,15 @@ from handeye_cli.core.solve.sylvester import solve_sylvester
 from handeye_cli.core.solve.vertical import VERTICAL_AXIS_TOL_DEG, VerticalConstraint, solve_vertical
 from handeye_cli.errors import InputError, UnsolvableError
 
-__all__ = ["SOLVERS", "HandEyeResult", "VerticalConstraint", "loop_residuals", "solve"]
+__all__ = [
+    "SOLVERS",
+    "AxisSigmas",
+    "HandEyeResult",
+    "VerticalConstraint",
+    "axis_sigmas",
+    "loop_residuals",
+    "solve",
+]
 
 SOLVERS: tuple[str, ...] = (
     "kronecker",
@@ -50,7 +59,7 @@ MIN_ROTATION_DEG = 0.5
 #: Two robot poses whose [R | t] entries all agree to this (m, and unitless) are the same pose.
 IDENTICAL_TOL = 1e-9
 
-_MOTION_SOLVERS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray, dict]]] = {
+_MOTION_SOLVERS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray, dict[str, Any]]]] = {
     "kronecker": solve_kronecker,
     "tsai": classic.tsai,
     "park": classic.park,
@@ -94,7 +103,7 @@ class HandEyeResult:
     configuration: Configuration
     solver: str
     dof: int
-    diagnostics: dict = field(default_factory=dict)
+    diagnostics: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         for name in ("X", "Y"):
@@ -111,6 +120,27 @@ class HandEyeResult:
     def y_name(self) -> str:
         """Frame name of Y: ``base_T_target`` or ``flange_T_target``."""
         return "base_T_target" if self.configuration is Configuration.eye_in_hand else "flange_T_target"
+
+
+class AxisSigmas(TypedDict):
+    """1-sigma per axis of the left frames of X and Y, each (3,): the fields of the results reporting them."""
+
+    sigma_X_deg: np.ndarray
+    sigma_X_mm: np.ndarray
+    sigma_Y_deg: np.ndarray
+    sigma_Y_mm: np.ndarray
+
+
+def axis_sigmas(covariance: np.ndarray) -> AxisSigmas:
+    """:class:`AxisSigmas` of a covariance whose first 12 parameters are ``[dr_X, dt_X, dr_Y, dt_Y]``
+    (rad, m; left perturbations), as the refinement, the bundle, the bound and the plan report it."""
+    sd = np.sqrt(np.diag(covariance))
+    return AxisSigmas(
+        sigma_X_deg=np.degrees(sd[:3]),
+        sigma_X_mm=1e3 * sd[3:6],
+        sigma_Y_deg=np.degrees(sd[6:9]),
+        sigma_Y_mm=1e3 * sd[9:12],
+    )
 
 
 def loop_residuals(
@@ -205,7 +235,7 @@ def _decide_dof(spread: AxisSpread, dof: int | None, n_poses: int) -> int:
     return 6
 
 
-def _plain(value):
+def _plain(value: Any) -> Any:
     """Numpy scalars and arrays inside dicts and lists to plain Python."""
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
@@ -226,7 +256,7 @@ def solve(
     solver: str = "kronecker",
     constraints: VerticalConstraint | None = None,
     dof: int | None = None,
-    pairs: str = "all",
+    pairs: str | np.ndarray = "all",
 ) -> HandEyeResult:
     """Solve hand-eye calibration for X and Y (docs/solvers.md).
 
@@ -247,9 +277,9 @@ def solve(
     dof : {6, 4}, optional
         Robot degrees of freedom; ``None`` detects 4 when every rotation is
         about one vertical axis (spread below ``PARALLEL_SPREAD_DEG``).
-    pairs : {"all", "consecutive", "star"}
+    pairs : {"all", "consecutive", "star"} or ndarray, shape (M, 2), int
         Motion pairs for the ``A X = X B`` solvers (robot-world solvers use
-        absolute poses). ``all`` on more than ``ALL_PAIRS_MAX_FRAMES`` poses forms a
+        absolute poses), or the ``(i, j)`` rows themselves. ``all`` on more than ``ALL_PAIRS_MAX_FRAMES`` poses forms a
         bounded, well-conditioned set of pairs instead (a few per pose, chosen as
         ``filter`` chooses them), so memory and time stay linear in N.
 
@@ -278,14 +308,17 @@ def solve(
     spread = rotation_axis_spread(P)
     dof_used = _decide_dof(spread, dof, P.shape[0])
     pairs_label = pairs
-    if pairs == "all":
+    if isinstance(pairs, np.ndarray):  # the (i, j) rows, chosen by the caller (motion_pairs, shared)
+        n = P.shape[0]
+        pairs_label = f"bounded ({len(pairs)} of {n * (n - 1) // 2} pairs)"
+    elif pairs == "all":
         from handeye_cli.core.filter.pairs import ALL_PAIRS_MAX_FRAMES, motion_pairs
 
         n = P.shape[0]
         if n > ALL_PAIRS_MAX_FRAMES:  # n (n - 1) / 2 motions would not fit: 5e9 at 100,000 poses
             pairs = motion_pairs(P, configuration)
             pairs_label = f"bounded ({len(pairs)} of {n * (n - 1) // 2} pairs)"
-    vertical_note: dict | None = None
+    vertical_note: dict[str, Any] | None = None
     if dof_used == 4:
         if solver != "kronecker":
             hint = (

@@ -53,6 +53,7 @@ in which outliers weigh less.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -61,6 +62,7 @@ from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.motions import rotation_axis_spread
 from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import PARALLEL_SPREAD_DEG, solve
+from handeye_cli.core.solve.bundle_jackknife import CORNER_JACKKNIFE_BLOCKS, COVARIANCES, frame_jackknife
 from handeye_cli.core.solve.bundle_problem import (
     SINGULAR_RTOL,
     STEP_SCALE_M,
@@ -70,7 +72,7 @@ from handeye_cli.core.solve.bundle_problem import (
     pnp_pose_sigma,
     pnp_starts,
 )
-from handeye_cli.core.solve.bundle_result import BundleResult, result
+from handeye_cli.core.solve.bundle_result import BundleResult, result, with_covariance
 from handeye_cli.core.solve.bundle_views import (
     HEIGHT_FOR,
     MIN_CORNER_SIGMA_PX,
@@ -79,7 +81,8 @@ from handeye_cli.core.solve.bundle_views import (
     read_views,
     start_rig,
 )
-from handeye_cli.core.solve.refine import F_SCALE, LOSSES, OUTLIER_FACTOR
+from handeye_cli.core.solve.refine import F_SCALE, LOSSES
+from handeye_cli.core.solve.refine_model import OUTLIER_FACTOR
 from handeye_cli.core.solve.systematic import analyse_systematic, systematic_model
 from handeye_cli.core.solve.variance import (
     estimate_components,
@@ -105,11 +108,20 @@ ROBOT_AND_VIEW_GROUPS = ("robot_rad", "robot_m", "cam_rad", "cam_m")
 
 
 def _check_arguments(
-    loss, residual_loss, robot_sigma_mm, robot_sigma_deg, corner_sigma_px, f_scale, residual_f_scale
+    loss: str,
+    residual_loss: str,
+    robot_sigma_mm: float,
+    robot_sigma_deg: float,
+    corner_sigma_px: float | None,
+    f_scale: float,
+    residual_f_scale: float,
+    covariance: str,
 ) -> None:
-    for name, value in (("loss", loss), ("residual_loss", residual_loss)):
-        if value not in LOSSES:
-            raise InputError(f"{name}: expected one of {', '.join(LOSSES)}, got {value!r}")
+    if covariance not in COVARIANCES:
+        raise InputError(f"covariance: expected one of {', '.join(COVARIANCES)}, got {covariance!r}")
+    for name, word in (("loss", loss), ("residual_loss", residual_loss)):
+        if word not in LOSSES:
+            raise InputError(f"{name}: expected one of {', '.join(LOSSES)}, got {word!r}")
     given_sigmas = {
         "robot_sigma_mm": robot_sigma_mm,
         "robot_sigma_deg": robot_sigma_deg,
@@ -123,7 +135,12 @@ def _check_arguments(
             raise InputError(f"{name}: expected a positive number, got {value}")
 
 
-def _rig_start(pnp, n_cam, cam0_T_cams, estimate_rig) -> tuple[np.ndarray, ...]:
+def _rig_start(
+    pnp: list[list[np.ndarray | None]],
+    n_cam: int,
+    cam0_T_cams: Sequence[np.ndarray] | None,
+    estimate_rig: bool,
+) -> tuple[np.ndarray, ...]:
     if cam0_T_cams is None:
         if n_cam > 1 and not estimate_rig:
             raise InputError("cam0_T_cams: a rig needs each camera's pose in cam0, or estimate_rig=True")
@@ -136,7 +153,9 @@ def _rig_start(pnp, n_cam, cam0_T_cams, estimate_rig) -> tuple[np.ndarray, ...]:
     return rig0
 
 
-def _check_dof(dof, P_seen, configuration, constraint):
+def _check_dof(
+    dof: int | None, P_seen: np.ndarray, configuration: Configuration, constraint: VerticalConstraint | None
+) -> tuple[int, VerticalConstraint | None]:
     if dof is None:
         dof = 4 if rotation_axis_spread(P_seen).spread_deg < PARALLEL_SPREAD_DEG else 6
     if dof not in (4, 6):
@@ -152,7 +171,9 @@ def _check_dof(dof, P_seen, configuration, constraint):
     return dof, constraint
 
 
-def _flatten_views(views, n, n_cam) -> list[Views]:
+def _flatten_views(
+    views: list[list[tuple[np.ndarray, np.ndarray] | None]], n: int, n_cam: int
+) -> list[Views]:
     data = []
     for k in range(n_cam):
         rows = [(i, v) for i in range(n) if (v := views[i][k]) is not None]
@@ -189,6 +210,8 @@ def bundle_adjust(
     residual_f_scale: float = 3.0,
     estimate_noise: bool = False,
     view_errors: bool = False,
+    covariance: str = "model",
+    jackknife_blocks: int = CORNER_JACKKNIFE_BLOCKS,
 ) -> BundleResult:
     """Refine X and Y on the corners' reprojection error with robot priors (docs/solvers.md#corner-bundle).
 
@@ -249,6 +272,12 @@ def bundle_adjust(
         corners alone say a PnP pose is good to (docs/noise-estimation.md#per-view-pose-errors).
         Off by default: per frame it has the same six degrees of freedom as the robot correction, and
         the variance components then split a frame's error between the two arbitrarily.
+    covariance : {"model", "model_or_jackknife"}
+        The reported covariance: ``inv(J^T J)``, or that scaled up to a delete-a-block jackknife's over
+        frames where the jackknife's is larger (:mod:`handeye_cli.core.solve.bundle_jackknife`: up to
+        ``jackknife_blocks`` exact refits by this same estimator, each warm-started from the solution).
+    jackknife_blocks : int
+        Most blocks of frames in that jackknife (each frame its own block up to this many).
 
     Returns
     -------
@@ -268,7 +297,14 @@ def bundle_adjust(
     """
     configuration = Configuration(configuration)
     _check_arguments(
-        loss, residual_loss, robot_sigma_mm, robot_sigma_deg, corner_sigma_px, f_scale, residual_f_scale
+        loss,
+        residual_loss,
+        robot_sigma_mm,
+        robot_sigma_deg,
+        corner_sigma_px,
+        f_scale,
+        residual_f_scale,
+        covariance,
     )
     P = se3.check_se3(np.asarray(base_T_flange, dtype=float), "base_T_flange")
     if P.ndim != 3:
@@ -281,7 +317,7 @@ def bundle_adjust(
     views = read_views(observations, n, cameras, obj)
     pnp, pnp_sigma = pnp_starts(views, cameras, n)
     sigma_estimated = corner_sigma_px is None
-    corner_sigma_px = pnp_sigma if sigma_estimated else float(corner_sigma_px)
+    corner_sigma_px = pnp_sigma if corner_sigma_px is None else float(corner_sigma_px)
     rig0 = _rig_start(pnp, n_cam, cam0_T_cams, estimate_rig)
 
     seen = np.array([any(v is not None for v in row) for row in views])
@@ -336,7 +372,7 @@ def bundle_adjust(
         given["cam_rad"], given["cam_m"] = pnp_pose_sigma(views, cameras, pnp, corner_sigma_px)
     floors.update({g: MIN_ROBOT_SIGMA_FRACTION * given[g] for g in given if g in ROBOT_AND_VIEW_GROUPS})
 
-    def split(sigmas: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def split(sigmas: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         view = np.repeat([sigmas["cam_rad"], sigmas["cam_m"]], 3) if problem.n_views else np.zeros(6)
         return (
             np.array([sigmas[g] for g in cam_groups]),
@@ -347,7 +383,7 @@ def bundle_adjust(
     cost_before = robust_cost(problem.residuals(x0, *split(given)), residual_loss, residual_f_scale)
     current = {"x": x0}
 
-    def solve_once(sigmas: dict):
+    def solve_once(sigmas: Mapping[str, float]) -> tuple[np.ndarray, Any, Any, tuple[Any, ...]]:
         split_sigmas = split(sigmas)
         for _ in range(MAX_REWEIGHTS):
             res = minimise(
@@ -382,7 +418,7 @@ def bundle_adjust(
             _, J, cov_full, state = solve_once(given)
             noise = None
     res, cov_full, split_sigmas, used, frames = state
-    return result(
+    out = result(
         problem, res, cov_full, split_sigmas, analysis, noise,
         cost_before=cost_before,
         reproj_start=np.concatenate(problem.pixel_errors(x0)),
@@ -393,6 +429,26 @@ def bundle_adjust(
         frame_weights=used,
         frames=frames,
     )  # fmt: skip
+    if covariance == "model":
+        return with_covariance(out, None, covariance)
+
+    def refit(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # the same estimator on the frames kept, started at the full solution and (when estimated) its noise
+        corner_px = float(np.median(out.corner_sigma_px_per_camera)) if estimate_noise else corner_sigma_px
+        fold = bundle_adjust(
+            P[keep], [observations[i] for i in keep], cameras, obj, configuration,
+            robot_sigma_mm=out.robot_sigma_mm if estimate_noise else robot_sigma_mm,
+            robot_sigma_deg=out.robot_sigma_deg if estimate_noise else robot_sigma_deg,
+            corner_sigma_px=None if (sigma_estimated and not estimate_noise) else corner_px,
+            cam0_T_cams=out.cam0_T_cams if (estimate_rig or cam0_T_cams is not None) else None,
+            estimate_rig=estimate_rig, X0=out.X, Y0=out.Y, dof=dof, constraint=constraint,
+            systematic=systematic, loss=loss, f_scale=f_scale, residual_loss=residual_loss,
+            residual_f_scale=residual_f_scale, estimate_noise=estimate_noise, view_errors=view_errors,
+        )  # fmt: skip
+        return fold.X, fold.Y
+
+    jackknife = frame_jackknife(refit, seen, out.X, out.Y, out.covariance, jackknife_blocks)
+    return with_covariance(out, jackknife, covariance)
 
 
 #: Reweighting stops when no frame's weight changes by more than this between two solves.
@@ -404,7 +460,7 @@ MAX_REWEIGHTS = 8
 FRAME_SCALE_FLOOR = 1.0
 
 
-def _too_few(weights: np.ndarray, problem) -> bool:
+def _too_few(weights: np.ndarray, problem: Problem) -> bool:
     """Fewer than 3 frames with corners would keep weight: keep the weights of the last solve instead."""
     return int(np.sum((weights > 0) & problem.seen)) < 3
 
@@ -414,7 +470,7 @@ def _too_few(weights: np.ndarray, problem) -> bool:
 SETTLED_FRACTION = 0.01
 
 
-def _settled(previous, state) -> bool:
+def _settled(previous: Any, state: Any) -> bool:
     """X, Y and their sigmas no longer move between two rounds of the noise estimate."""
     (res0, cov0, _, w0, _), (res1, cov1, _, w1, _) = previous, state
     sd0, sd1 = np.sqrt(cov0.diagonal()[:12]), np.sqrt(cov1.diagonal()[:12])

@@ -18,6 +18,7 @@ are not); that is all the covariance report and the variance components' redunda
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -32,7 +33,7 @@ SINGULAR_MESSAGE = (
 )
 
 
-def arrow_inverse(J, n_global: int, blocks: Sequence[np.ndarray]):
+def arrow_inverse(J: Any, n_global: int, blocks: Sequence[np.ndarray]) -> Any:
     """``inv(J^T J)`` on the block-arrow pattern, as a scipy CSR matrix.
 
     Parameters

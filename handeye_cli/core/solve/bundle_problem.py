@@ -5,8 +5,10 @@ Split from :mod:`handeye_cli.core.solve.bundle` (docs/solvers.md#corner-bundle).
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -14,10 +16,14 @@ from handeye_cli.core import se3
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.chain import perturb as _perturb
 from handeye_cli.core.names import Configuration
-from handeye_cli.core.solve.bundle_normal import SINGULAR_RTOL, arrow_inverse
+from handeye_cli.core.solve.bundle_normal import SINGULAR_RTOL
 from handeye_cli.core.solve.bundle_views import MIN_CORNER_SIGMA_PX, Views, board_pose, chain, height_residual
+from handeye_cli.core.solve.systematic import SystematicModel
 from handeye_cli.core.solve.variance import robust_residual
 from handeye_cli.core.solve.vertical import VerticalConstraint
+
+#: ``(corner sigma per camera, robot sigma per correction, view sigma per correction)``.
+Sigmas = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 __all__ = ["SINGULAR_RTOL", "STEP_SCALE_M", "Problem", "inverse_normal", "minimise", "pnp_starts"]
 #: Change of a parameter that moves a corner by about the same amount: 1 mm (and 1 mm at the board's
@@ -44,7 +50,7 @@ class Problem:
     rig0: tuple[np.ndarray, ...]
     X0: np.ndarray
     Y0: np.ndarray
-    model: object
+    model: SystematicModel
     basis: np.ndarray
     dof: int
     constraint: VerticalConstraint | None
@@ -110,7 +116,9 @@ class Problem:
             return xi
         return np.concatenate([np.zeros((self.n, 2)), xi[:, 3:4], xi[:, :3]], axis=1)
 
-    def unpack(self, p: np.ndarray):
+    def unpack(
+        self, p: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
         X = _perturb(self.X0, p[:6])
         Y = _perturb(self.Y0, p[6:12])
         rig = [self.rig0[0]] + [
@@ -160,6 +168,7 @@ class Problem:
             parts.append((self.view_corrections(p) / view_sigma).ravel())
         if self.dof == 4:
             c = self.constraint
+            assert c is not None and c.sigma_m is not None  # the bundle refuses a 4-DOF robot without them
             parts.append(np.array([height_residual(X, Y, self.P[0, :3, :3], c) / c.sigma_m]))
         return np.concatenate(parts)
 
@@ -169,7 +178,7 @@ class Problem:
         w[self.i_prior : self.i_vprior] = np.repeat(frame_weight, self.k_dof)
         return w
 
-    def robot_statistics(self, p: np.ndarray, cov_full, rob_sigma: np.ndarray) -> np.ndarray:
+    def robot_statistics(self, p: np.ndarray, cov_full: Any, rob_sigma: np.ndarray) -> np.ndarray:
         """Per frame, its robot correction as ``k`` independent standard normals under the model, (n, k).
 
         The deleted residual of frame i's robot prior: what the prior says (0) against what the corners
@@ -184,13 +193,17 @@ class Problem:
         xi = p[self.i_rob : self.i_view].reshape(self.n, k)
         e = xi / rob_sigma
         out = np.full((self.n, k), np.nan)
-        for i in np.flatnonzero(self.seen):
-            idx = self.i_rob + k * i + np.arange(k)
-            C = cov_full[idx][:, idx].toarray()
-            m, Q = np.linalg.eigh(C / np.outer(rob_sigma, rob_sigma))
-            w = self.frame_weight[i]
-            denom = np.maximum((1.0 - w * m) * (1.0 - w * m + m), 1e-300)
-            out[i] = (Q.T @ e[i]) / np.sqrt(denom)
+        seen = np.flatnonzero(self.seen)
+        if not seen.size:
+            return out
+        idx = self.i_rob + k * seen[:, None] + np.arange(k)  # (s, k)
+        rows = np.broadcast_to(idx[:, :, None], (seen.size, k, k)).ravel()
+        cols = np.broadcast_to(idx[:, None, :], (seen.size, k, k)).ravel()
+        C = np.asarray(cov_full[rows, cols]).reshape(seen.size, k, k)  # each frame's block, one gather
+        m, Q = np.linalg.eigh(C / np.outer(rob_sigma, rob_sigma))
+        w = self.frame_weight[seen][:, None]
+        denom = np.maximum((1.0 - w * m) * (1.0 - w * m + m), 1e-300)
+        out[seen] = np.einsum("sji,sj->si", Q, e[seen]) / np.sqrt(denom)
         return out
 
     def local_blocks(self) -> list[np.ndarray]:
@@ -203,7 +216,7 @@ class Problem:
                     blocks[int(i)] += list(self.i_view + 6 * v + np.arange(6))
         return [np.array(b, dtype=int) for b in blocks]
 
-    def sparsity(self):
+    def sparsity(self) -> Any:
         """Corner rows see X, Y, the systematic directions, their camera's rig, frame's and view's correction."""
         from scipy.sparse import coo_matrix
 
@@ -257,15 +270,54 @@ class Problem:
         return names
 
 
-def minimise(problem: Problem, x0, sigmas, loss, f_scale, sparsity, distance_m):
-    """One robust Gauss-Newton solve at fixed sigmas ``(corner, robot, view)``."""
+def minimise(
+    problem: Problem,
+    x0: np.ndarray,
+    sigmas: Sigmas,
+    loss: str,
+    f_scale: float,
+    sparsity: Any,
+    distance_m: float,
+) -> Any:
+    """One robust Gauss-Newton solve at fixed sigmas ``(corner, robot, view)``.
+
+    Levenberg-Marquardt on the block-arrow normal equations with the analytic Jacobian
+    (:mod:`handeye_cli.core.solve.bundle_lm`); ``sparsity`` is the Jacobian's pattern, which the
+    returned ``jac`` (CSR) follows. The robust loss goes into the residual itself,
+    ``r -> f sign(r) sqrt(rho((r / f)^2))``, whose squares sum to the robust cost exactly (scipy's own
+    ``loss=`` would apply Triggs' correction, which zeroes the curvature of every residual beyond
+    ``f_scale``).
+    """
+    from handeye_cli.core.solve.bundle_lm import levenberg_marquardt
+
+    corner_sigma, rob_sigma, view_sigma = sigmas
+    return levenberg_marquardt(
+        problem,
+        x0,
+        (np.asarray(corner_sigma, dtype=float), np.asarray(rob_sigma, dtype=float), np.asarray(view_sigma)),
+        loss,
+        f_scale,
+        problem.x_scale(distance_m, rob_sigma, view_sigma),
+        ftol=1e-10,
+        xtol=1e-10,
+        gtol=1e-10,
+    )
+
+
+def minimise_scipy(
+    problem: Problem,
+    x0: np.ndarray,
+    sigmas: Sigmas,
+    loss: str,
+    f_scale: float,
+    sparsity: Any,
+    distance_m: float,
+) -> Any:
+    """The same solve by scipy's ``least_squares`` (trf, finite differences on ``sparsity``): the reference
+    the tests hold :func:`minimise` to."""
     from scipy.optimize import least_squares
 
     corner_sigma, rob_sigma, view_sigma = sigmas
-    # The robust loss goes into the residual itself, r -> f sign(r) sqrt(rho((r / f)^2)), whose squares
-    # sum to the robust cost exactly, and scipy runs plain Gauss-Newton on it. scipy's own loss= applies
-    # Triggs' correction, which zeroes the curvature of every residual beyond f_scale (huber, cauchy);
-    # its lsmr trust-region steps then crawl (thousands of iterations measured here).
     return least_squares(
         lambda p: robust_residual(problem.residuals(p, corner_sigma, rob_sigma, view_sigma), loss, f_scale),
         x0,
@@ -280,13 +332,17 @@ def minimise(problem: Problem, x0, sigmas, loss, f_scale, sparsity, distance_m):
     )
 
 
-def inverse_normal(problem: Problem, J):
+def inverse_normal(problem: Problem, J: Any) -> Any:
     """``inv(J^T J)`` on the block-arrow pattern (:func:`~handeye_cli.core.solve.bundle_normal.arrow_inverse`),
     refusing a singular one."""
-    return arrow_inverse(J, problem.i_rob, problem.local_blocks())
+    from handeye_cli.core.solve.bundle_lm import arrow_covariance
+
+    return arrow_covariance(problem, J)
 
 
-def pnp_starts(views, cameras, n):
+def pnp_starts(
+    views: Sequence[Sequence[tuple[np.ndarray, np.ndarray] | None]], cameras: Sequence[CameraModel], n: int
+) -> tuple[list[list[np.ndarray | None]], float]:
     """PnP ``camK_T_target`` per frame and camera, and the pooled corner sigma of their residuals."""
     pnp: list[list[np.ndarray | None]] = [[None] * len(cameras) for _ in range(n)]
     sq_sum, n_coords, n_views = 0.0, 0, 0
@@ -294,7 +350,7 @@ def pnp_starts(views, cameras, n):
         for k, view in enumerate(views[i]):
             if view is None:
                 continue
-            T = board_pose(cameras[k], *view)
+            T = _board_pose_cached(cameras[k], *view)
             pnp[i][k] = T
             r = cameras[k].project(se3.apply_T(T, view[0])) - view[1]
             sq_sum, n_coords, n_views = sq_sum + float(np.sum(r**2)), n_coords + r.size, n_views + 1
@@ -303,27 +359,55 @@ def pnp_starts(views, cameras, n):
     return pnp, sigma
 
 
-def pnp_pose_sigma(views, cameras, pnp, corner_sigma: float) -> tuple[float, float]:
+#: Views whose PnP pose is kept per process: a refit on a subset of frames (the frame jackknife) and a
+#: re-solve of the same session meet the same views again.
+PNP_CACHE_SIZE = 4096
+_pnp_cache: OrderedDict[tuple[object, ...], np.ndarray] = OrderedDict()
+
+
+def _board_pose_cached(camera: CameraModel, points: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """:func:`board_pose`, remembered by the view's content (camera intrinsics, points, pixels)."""
+    key = (
+        camera.distortion_model,
+        camera.K.tobytes(),
+        camera.dist.tobytes(),
+        np.ascontiguousarray(points, dtype=float).tobytes(),
+        np.ascontiguousarray(uv, dtype=float).tobytes(),
+    )
+    T = _pnp_cache.get(key)
+    if T is None:
+        T = board_pose(camera, points, uv)
+        _pnp_cache[key] = T
+        if len(_pnp_cache) > PNP_CACHE_SIZE:
+            _pnp_cache.popitem(last=False)
+    else:
+        _pnp_cache.move_to_end(key)
+    return T.copy()
+
+
+def pnp_pose_sigma(
+    views: Sequence[Sequence[tuple[np.ndarray, np.ndarray] | None]],
+    cameras: Sequence[CameraModel],
+    pnp: Sequence[Sequence[np.ndarray | None]],
+    corner_sigma: float,
+) -> tuple[float, float]:
     """The median over views of the PnP pose's 1-sigma that corner noise alone gives, ``(rad, m)``.
 
     ``corner_sigma^2 inv(G^T G)`` with ``G`` the corners' Jacobian in the view correction ``[w | d]``
-    (by central differences): the start of the per-view pose sigma's estimate, as large as the
-    corners say a view's pose is good to.
+    (analytic, :func:`~handeye_cli.core.solve.bundle_jacobian.projection_jacobian`): the start of the
+    per-view pose sigma's estimate, as large as the corners say a view's pose is good to.
     """
+    from handeye_cli.core.solve.bundle_jacobian import projection_jacobian
+
     rad, m = [], []
-    step = np.r_[np.full(3, 1e-6), np.full(3, 1e-7)]
     for i, row in enumerate(views):
         for k, view in enumerate(row):
-            if view is None:
-                continue
             T = pnp[i][k]
-            G = np.empty((2 * len(view[0]), 6))
-            for j in range(6):
-                d = np.zeros(6)
-                d[j] = step[j]
-                up = cameras[k].project(se3.apply_T(_perturb(T, d), view[0]))
-                down = cameras[k].project(se3.apply_T(_perturb(T, -d), view[0]))
-                G[:, j] = ((up - down) / (2 * step[j])).ravel()
+            if view is None or T is None:
+                continue
+            rotated = view[0] @ T[:3, :3].T  # R p: d(exp(w) R p + t + d) = -[R p]_x dw + dd at 0
+            _, D = projection_jacobian(cameras[k], rotated + T[:3, 3])
+            G = np.concatenate([-D @ se3.skew(rotated), D], axis=2).reshape(-1, 6)
             cov = corner_sigma**2 * np.linalg.pinv(G.T @ G)
             rad.append(np.sqrt(np.mean(np.diag(cov)[:3])))
             m.append(np.sqrt(np.mean(np.diag(cov)[3:])))

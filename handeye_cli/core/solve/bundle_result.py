@@ -6,9 +6,12 @@ Split from :mod:`handeye_cli.core.solve.bundle` (docs/solvers.md#corner-bundle).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from handeye_cli.core.solve import axis_sigmas
+from handeye_cli.core.solve.bundle_jackknife import FrameJackknife
 from handeye_cli.core.solve.bundle_views import unobservable_words
 from handeye_cli.core.solve.systematic import SystematicAnalysis
 from handeye_cli.core.solve.variance import ComponentEstimate
@@ -79,7 +82,14 @@ class BundleResult:
         ``nfev``, ``status``, ``message``, ``chi2_per_dof``, ``loss``,
         ``f_scale``, ``residual_loss``, ``robust_scale`` (the frame loss's scale, floored),
         ``robust_mad_scale`` (before the floor), ``n_downweighted``, ``n_dropped``,
-        ``reproj_rms_px_start``, ``n_corners``, ``n_parameters``, ``constraint``.
+        ``reproj_rms_px_start``, ``n_corners``, ``n_parameters``, ``constraint``; ``covariance`` (how
+        it was formed), ``covariance_from`` (in words); with the frame jackknife also ``jackknife_factor``
+        (mean variance ratio), ``jackknife_sigma_ratio`` (its root), ``jackknife_max_sigma_ratio`` (the
+        largest, along the jackknife's principal direction) and ``jackknife_folds``.
+    covariance_model : ndarray or None
+        The model's own ``inv(J^T J)`` block, before any jackknife scaling (same layout as ``covariance``).
+    jackknife : FrameJackknife or None
+        The delete-a-block jackknife over frames (``covariance="model_or_jackknife"``), else None.
     """
 
     X: np.ndarray
@@ -107,16 +117,75 @@ class BundleResult:
     systematic: SystematicAnalysis | None
     systematic_values: np.ndarray
     systematic_sigmas: np.ndarray
-    diagnostics: dict = field(default_factory=dict)
+    diagnostics: dict[str, Any] = field(default_factory=dict)
     robot_sigma_deg: float = float("nan")
     robot_sigma_mm: float = float("nan")
-    corner_sigma_px_per_camera: tuple = ()
+    corner_sigma_px_per_camera: tuple[float, ...] = ()
     noise: ComponentEstimate | None = None
     frame_weight: np.ndarray | None = None
     frame_statistic: np.ndarray | None = None
+    covariance_model: np.ndarray | None = None
+    jackknife: FrameJackknife | None = None
 
 
-def result(problem, res, cov_full, sigmas, analysis, noise, **info) -> BundleResult:
+def with_covariance(out: BundleResult, jackknife: FrameJackknife | None, method: str) -> BundleResult:
+    """``out`` with the covariance ``method`` asks for: the model's, or in every direction the larger of it
+    and the frame jackknife's (:func:`handeye_cli.core.solve.bundle_jackknife.dominating`).
+
+    The per-axis sigmas of X and Y follow; the rest of the covariance (rig, systematic) is the model's, its
+    correlations with X and Y carried through the same map.
+    """
+    import dataclasses
+
+    from handeye_cli.core.solve.bundle_jackknife import dominating
+
+    cov = out.covariance
+    formed = method == "model_or_jackknife" and jackknife is not None and jackknife.covariance is not None
+    ratios = np.full(12, np.nan)
+    if formed:
+        assert jackknife is not None and jackknife.covariance is not None
+        A, ratios = dominating(cov[:12, :12], jackknife.covariance)
+        M = np.eye(cov.shape[0])
+        M[:12, :12] = A
+        cov = M @ cov @ M.T
+        cov = 0.5 * (cov + cov.T)
+    if method == "model":
+        words = "the model's"
+    elif not formed:
+        words = "the model's (no frame jackknife: " + (jackknife.reason if jackknife else "not formed") + ")"
+    else:
+        assert jackknife is not None
+        words = (
+            f"in every direction the larger of the model's and the frame jackknife's ({jackknife.folds} folds, "
+            f"exact refits): the jackknife's sigma is up to {np.sqrt(max(ratios.max(), 0.0)):.3g} x the model's, "
+            f"{np.sqrt(jackknife.factor):.3g} x on average"
+        )
+    diagnostics = {**out.diagnostics, "covariance": method, "covariance_from": words}
+    if formed:
+        assert jackknife is not None
+        diagnostics["jackknife_factor"] = float(jackknife.factor)
+        diagnostics["jackknife_sigma_ratio"] = float(np.sqrt(jackknife.factor))
+        diagnostics["jackknife_max_sigma_ratio"] = float(np.sqrt(max(float(ratios.max()), 0.0)))
+        diagnostics["jackknife_folds"] = int(jackknife.folds)
+    return dataclasses.replace(
+        out,
+        covariance=cov,
+        **axis_sigmas(cov),
+        diagnostics=diagnostics,
+        covariance_model=out.covariance,
+        jackknife=jackknife,
+    )
+
+
+def result(
+    problem: Any,
+    res: Any,
+    cov_full: Any,
+    sigmas: tuple[np.ndarray, np.ndarray, np.ndarray],
+    analysis: SystematicAnalysis | None,
+    noise: ComponentEstimate | None,
+    **info: Any,
+) -> BundleResult:
     """Covariance in the reported parameters, per-axis sigmas, corrections and fit of one solution."""
     n, i_sys, i_rob, n_main = problem.n, problem.i_sys, problem.i_rob, problem.i_rob
     model = problem.model
@@ -132,8 +201,8 @@ def result(problem, res, cov_full, sigmas, analysis, noise, **info) -> BundleRes
         cov = T @ cov @ T.T
     sys_sigmas = np.full(model.size, np.nan)
     if problem.n_sys:
+        assert analysis is not None  # a systematic model is analysed before the bundle
         sys_sigmas = np.where(analysis.observable, np.sqrt(np.diag(cov[i_sys:, i_sys:])), np.nan)
-    sd = np.sqrt(np.diag(cov))
     rob_sd = problem.corrections(
         np.sqrt(cov_full.diagonal()[i_rob : problem.i_view]).reshape(n, problem.k_dof)
     )
@@ -158,10 +227,7 @@ def result(problem, res, cov_full, sigmas, analysis, noise, **info) -> BundleRes
         cam0_T_cams=tuple(rig),
         covariance=cov,
         parameter_names=tuple(problem.names()),
-        sigma_X_deg=np.degrees(sd[:3]),
-        sigma_X_mm=1e3 * sd[3:6],
-        sigma_Y_deg=np.degrees(sd[6:9]),
-        sigma_Y_mm=1e3 * sd[9:12],
+        **axis_sigmas(cov),
         robot_correction_deg=np.degrees(wcorr[:, :3]),
         robot_correction_mm=1e3 * wcorr[:, 3:],
         robot_correction_sigma_deg=np.degrees(rob_sd[:, :3]),

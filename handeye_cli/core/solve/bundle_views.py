@@ -12,6 +12,7 @@ import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.camera import CameraModel
+from handeye_cli.core.chain import cam_T_target
 from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve.vertical import VerticalConstraint, unobservable_direction
 from handeye_cli.errors import InputError, UnsolvableError
@@ -55,10 +56,8 @@ def board_pose(camera: CameraModel, points: np.ndarray, uv: np.ndarray) -> np.nd
 
 
 def chain(X: np.ndarray, Y: np.ndarray, P: np.ndarray, configuration: Configuration) -> np.ndarray:
-    """``cam0_T_target`` per pose from the chain (docs/frames.md#the-two-configurations)."""
-    if configuration is Configuration.eye_to_hand:
-        return se3.invert_T(X) @ P @ Y  # P Y = X C
-    return se3.invert_T(X) @ se3.invert_T(P) @ Y  # P X C = Y
+    """``cam0_T_target`` per pose from the chain (:func:`handeye_cli.core.chain.cam_T_target`)."""
+    return cam_T_target(configuration, X, Y, P)
 
 
 def read_views(
@@ -111,7 +110,11 @@ def start_rig(poses: list[list[np.ndarray | None]], n_cameras: int) -> tuple[np.
     """``cam0_T_camK`` averaged over the frames where cam0 and camK both see the board."""
     rig = [np.eye(4)]
     for k in range(1, n_cameras):
-        both = [p[0] @ se3.invert_T(p[k]) for p in poses if p[0] is not None and p[k] is not None]
+        both = []
+        for p in poses:
+            p0, pk = p[0], p[k]
+            if p0 is not None and pk is not None:
+                both.append(p0 @ se3.invert_T(pk))
         if not both:
             raise InputError(f"estimate_rig: cam0 and cam{k} never see the board together; give cam0_T_cams")
         T = np.stack(both)
@@ -132,7 +135,7 @@ def unobservable_words(P: np.ndarray, configuration: Configuration, constraint: 
     u = unobservable_direction(P, configuration)
     source = constraint.given()[0]
     value_mm = 1e3 * float(getattr(constraint, source))
-    fix = f"fixed by {source} = {value_mm:.2f} mm +/- {1e3 * constraint.sigma_m:.2f} mm"
+    fix = f"fixed by {source} = {value_mm:.2f} mm +/- {1e3 * (constraint.sigma_m or 0.0):.2f} mm"
     if configuration is Configuration.eye_to_hand:
         return (
             "the height of base_T_cam (t along base z) together with the board's height above the TCP: "

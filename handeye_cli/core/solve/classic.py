@@ -18,6 +18,8 @@ These solvers assume rotations about at least two non-parallel axes
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from handeye_cli.core import se3
@@ -100,8 +102,14 @@ def _rotation_from_wxyz(q: np.ndarray) -> np.ndarray:
 
 
 def _finish(
-    R: np.ndarray, t: np.ndarray, base_T_flange, cam_T_target, configuration, diagnostics: dict, name: str
-) -> tuple[np.ndarray, np.ndarray, dict]:
+    R: np.ndarray,
+    t: np.ndarray,
+    base_T_flange: np.ndarray,
+    cam_T_target: np.ndarray,
+    configuration: Configuration,
+    diagnostics: dict[str, Any],
+    name: str,
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     X = se3.make_T(R, t)
     if not np.all(np.isfinite(X)):
         raise UnsolvableError(
@@ -117,7 +125,7 @@ def tsai(
     *,
     pairs: str = "all",
     angle_range_deg: tuple[float, float] | None = None,
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Tsai-Lenz (1989): rotation from modified Rodrigues vectors, then translation.
 
     With ``p = 2 sin(theta / 2) w`` for each motion, ``skew(p_A + p_B) p' =
@@ -167,7 +175,7 @@ def tsai(
 
 def park(
     base_T_flange: np.ndarray, cam_T_target: np.ndarray, configuration: Configuration, *, pairs: str = "all"
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Park-Martin (1994): ``R_X = (M^T M)^(-1/2) M^T`` with ``M = sum beta alpha^T``.
 
     ``alpha``, ``beta`` are the rotation vectors of ``R_A``, ``R_B``;
@@ -192,7 +200,7 @@ def park(
 
 def horaud(
     base_T_flange: np.ndarray, cam_T_target: np.ndarray, configuration: Configuration, *, pairs: str = "all"
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Horaud-Dornaika (1995): quaternion of ``R_X`` as the smallest eigenvector of a 4x4 sum.
 
     ``q_A q_X = q_X q_B`` is ``(Q(q_A) - W(q_B)) q_X = 0`` with the left and
@@ -234,7 +242,7 @@ def horaud(
 
 def andreff(
     base_T_flange: np.ndarray, cam_T_target: np.ndarray, configuration: Configuration, *, pairs: str = "all"
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Andreff-Horaud-Espiau (1999) linear form, as OpenCV implements it.
 
     One non-homogeneous least squares over ``[vec R_X; t_X]`` (row-major
@@ -268,7 +276,7 @@ def andreff(
 
 def daniilidis(
     base_T_flange: np.ndarray, cam_T_target: np.ndarray, configuration: Configuration, *, pairs: str = "all"
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Daniilidis (1999): dual quaternion of X from the 2-dimensional null space of a 6M x 8 system.
 
     Per motion, with ``a, a'`` (``b, b'``) the vector parts of the real and

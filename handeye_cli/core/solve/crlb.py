@@ -14,12 +14,14 @@ model can have a smaller covariance (unbiased, to first order).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.chain import perturb as _perturb
 from handeye_cli.core.names import Configuration
+from handeye_cli.core.solve import axis_sigmas
 from handeye_cli.core.solve.vertical import VerticalConstraint
 from handeye_cli.errors import InputError, UnsolvableError
 
@@ -36,10 +38,39 @@ def whitening(cov: np.ndarray, where: str) -> np.ndarray:
     return np.linalg.inv(L)
 
 
+def camera_frame_covariance(
+    cam_R: np.ndarray, rot_sigma_rad: np.ndarray, trans_sigma_m: np.ndarray
+) -> np.ndarray:
+    """Per-pose covariances (N, 6, 6) of the right perturbation of ``cam_T_target`` from per-axis sigmas
+    in the camera frame.
+
+    ``rot_sigma_rad``, ``trans_sigma_m`` (3,) are 1-sigmas about and along the camera's x, y, z (the
+    ``camera_axes`` model of :mod:`handeye_cli.core.solve.refine_model`: tilt, tilt, roll; lateral,
+    lateral, depth). A camera-frame covariance ``S`` of ``[omega, d]`` (``R' = exp(omega) R``,
+    ``t' = t + d``) is ``R^T S R`` per block over the right perturbation; ``cam_R`` (N, 3, 3) are the
+    rotations of ``cam_T_target``.
+    """
+    cam_R = np.asarray(cam_R, dtype=float)
+    out = np.zeros((cam_R.shape[0], 6, 6))
+    Rt = np.swapaxes(cam_R, 1, 2)
+    for k, sigmas in ((0, rot_sigma_rad), (3, trans_sigma_m)):
+        out[:, k : k + 3, k : k + 3] = Rt @ (np.square(np.asarray(sigmas, float))[:, None] * cam_R)
+    return out
+
+
 class PairProblem:
     """Parameters ``[X 6 | Y 6 | robot k per pose]``; rows ``[camera 6 per pose | robot k per pose | height]``."""
 
-    def __init__(self, P, C, configuration, X0, Y0, dof, constraint):
+    def __init__(
+        self,
+        P: np.ndarray,
+        C: np.ndarray,
+        configuration: Configuration,
+        X0: np.ndarray,
+        Y0: np.ndarray,
+        dof: int,
+        constraint: VerticalConstraint | None,
+    ) -> None:
         self.P = np.asarray(P, dtype=float)
         self.C_inv = se3.invert_T(np.asarray(C, dtype=float))
         self.configuration = Configuration(configuration)
@@ -51,6 +82,7 @@ class PairProblem:
         self.n_par = 12 + self.k * self.n
         self.n_res = 6 * self.n + self.k * self.n + (1 if dof == 4 else 0)
         if dof == 4:
+            assert constraint is not None, "a 4-DOF problem needs the height (cramer_rao_bound checks it)"
             self.source = constraint.given()[0]
             self.height = float(getattr(constraint, self.source))
 
@@ -86,10 +118,11 @@ class PairProblem:
                 predicted = Y[2, 3]
             else:
                 predicted = _perturb(self.X0, p[:6])[2, 3]
+            assert self.constraint is not None  # checked in __init__ for dof == 4
             parts.append(np.array([(predicted - self.height) / self.constraint.sigma_m]))
         return np.concatenate(parts)
 
-    def sparsity(self):
+    def sparsity(self) -> Any:  # a scipy.sparse csr_matrix (scipy ships no types)
         from scipy.sparse import coo_matrix
 
         n, k = self.n, self.k
@@ -123,7 +156,9 @@ class PairProblem:
             out["robot_m"], out["robot_rad"] = prior[:, :3].ravel(), prior[:, 3].ravel()
         return out
 
-    def information(self, p, cam_white, rob_sigma, sparsity=None):
+    def information(
+        self, p: np.ndarray, cam_white: np.ndarray, rob_sigma: np.ndarray, sparsity: Any = None
+    ) -> tuple[Any, np.ndarray]:
         """``J`` (sparse) of the whitened residual at ``p`` by finite differences, and ``J^T J`` (dense)."""
         from scipy.optimize._numdiff import approx_derivative
 
@@ -137,8 +172,18 @@ class PairProblem:
 
 
 def fisher_information(
-    P, C, configuration, X, Y, W, robot_sigma_deg, robot_sigma_mm, dof, constraint, full=False
-):
+    P: np.ndarray,
+    C: np.ndarray,
+    configuration: Configuration,
+    X: np.ndarray,
+    Y: np.ndarray,
+    W: np.ndarray,
+    robot_sigma_deg: float,
+    robot_sigma_mm: float,
+    dof: int,
+    constraint: VerticalConstraint | None,
+    full: bool = False,
+) -> np.ndarray:
     """The bound ``inv(F)`` of X and Y (12, 12), with the robot poses marginalised.
 
     ``full=False``: ``F = sum_i J_i^T inv(S_i) J_i`` (+ the height row), ``S_i = Sigma_C,i + J_P,i Sigma_P J_P,i^T``
@@ -146,7 +191,7 @@ def fisher_information(
     the Schur complement of the full information over X, Y and every robot pose at the truth (zero residual).
     ``full=True``: that full ``J^T J`` of :class:`PairProblem` by finite differences, inverted (the check).
     """
-    from handeye_cli.core.solve.refine import linearise
+    from handeye_cli.core.solve.refine_model import linearise
 
     X, Y = np.asarray(X, float), np.asarray(Y, float)
     if full:
@@ -154,13 +199,17 @@ def fisher_information(
         rob = problem.robot_sigma(np.radians(robot_sigma_deg), robot_sigma_mm / 1e3)
         _, F = problem.information(np.zeros(problem.n_par), W, rob)
     else:
-        source = constraint.given()[0] if dof == 4 else None
+        source = None
+        if dof == 4:
+            assert constraint is not None, "a 4-DOF bound needs the height (cramer_rao_bound checks it)"
+            source = constraint.given()[0]
         lin = linearise(P, se3.invert_T(C), configuration, X, Y, dof, constraint, source)
         r, m = np.radians(robot_sigma_deg) ** 2, (robot_sigma_mm / 1e3) ** 2
         S_P = np.diag([r, r, r, m, m, m] if dof == 6 else [m, m, m, r])
         S = np.linalg.inv(np.swapaxes(W, 1, 2) @ W) + lin.J_P @ S_P @ np.swapaxes(lin.J_P, 1, 2)
         F = (np.swapaxes(lin.J, 1, 2) @ np.linalg.solve(S, lin.J)).sum(0)
         if dof == 4:
+            assert lin.height_grad is not None  # linearise returns it for dof == 4
             F = F + np.outer(lin.height_grad, lin.height_grad)
     eig = np.linalg.eigvalsh(F)
     if not eig[0] > 1e-14 * eig[-1]:
@@ -260,13 +309,9 @@ def cramer_rao_bound(
     cov = fisher_information(
         P, cam_T_target, configuration, X, Y, W, robot_sigma_deg, robot_sigma_mm, dof, constraint
     )
-    sd = np.sqrt(np.diag(cov))
     return Bound(
         covariance=cov,
-        sigma_X_deg=np.degrees(sd[:3]),
-        sigma_X_mm=1e3 * sd[3:6],
-        sigma_Y_deg=np.degrees(sd[6:9]),
-        sigma_Y_mm=1e3 * sd[9:12],
+        **axis_sigmas(cov),
         rot_X_deg=float(np.degrees(np.sqrt(np.trace(cov[:3, :3])))),
         trans_X_mm=float(1e3 * np.sqrt(np.trace(cov[3:6, 3:6]))),
     )

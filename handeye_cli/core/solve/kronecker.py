@@ -16,6 +16,7 @@ projected onto SO(3) and ``t_X`` re-solved with ``R_X`` fixed.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -57,7 +58,7 @@ class KroneckerSolution:
     t: np.ndarray
     raw_R: np.ndarray
     length_scale_m: float
-    diagnostics: dict
+    diagnostics: dict[str, Any]
 
 
 def length_scale(A: np.ndarray) -> float:
@@ -94,20 +95,30 @@ def kronecker_system(A: np.ndarray, B: np.ndarray, L: float) -> tuple[np.ndarray
     b : ndarray, shape (12 M,)
         Right-hand side ``[0; -t_A / L]`` per motion.
     """
+    Mb = _augmented_rows(A, B, L)
+    n = Mb.shape[0]
+    return Mb[:, :, :12].reshape(12 * n, 12), Mb[:, :, 12].reshape(12 * n)
+
+
+def _augmented_rows(A: np.ndarray, B: np.ndarray, L: float) -> np.ndarray:
+    """``[M_m | b_m]`` of each motion, shape (M, 12, 13), written in place (no Kronecker products formed)."""
     RA, RB = A[:, :3, :3], B[:, :3, :3]
-    tA, tB = A[:, :3, 3] / L, B[:, :3, 3] / L
     n = A.shape[0]
-    I3 = np.eye(3)
+    Mb = np.zeros((n, 12, 13))
     # (I3 kron R_A)[3a+p, 3b+q] = d_ab R_A[p, q];  (R_B^T kron I3)[3a+p, 3b+q] = R_B[b, a] d_pq
-    rot = np.einsum("ab,mpq->mapbq", I3, RA) - np.einsum("mba,pq->mapbq", RB, I3)
-    M = np.zeros((n, 12, 12))
-    M[:, :9, :9] = rot.reshape(n, 9, 9)
+    for a in range(3):
+        Mb[:, 3 * a : 3 * a + 3, 3 * a : 3 * a + 3] = RA
+    for a in range(3):
+        for b in range(3):
+            for p in range(3):
+                Mb[:, 3 * a + p, 3 * b + p] -= RB[:, b, a]
     # (t_B^T kron I3)[p, 3b+q] = t_B[b] d_pq
-    M[:, 9:, :9] = -np.einsum("mb,pq->mpbq", tB, I3).reshape(n, 3, 9)
-    M[:, 9:, 9:] = RA - I3
-    b = np.zeros((n, 12))
-    b[:, 9:] = -tA
-    return M.reshape(12 * n, 12), b.reshape(12 * n)
+    tB = B[:, :3, 3] / L
+    for p in range(3):
+        Mb[:, 9 + p, p:9:3] = -tB
+    Mb[:, 9:, 9:12] = RA - np.eye(3)
+    Mb[:, 9:, 12] = -A[:, :3, 3] / L
+    return Mb
 
 
 def _tall_r(X: np.ndarray, rows: int = 1024) -> np.ndarray:
@@ -116,9 +127,38 @@ def _tall_r(X: np.ndarray, rows: int = 1024) -> np.ndarray:
     m, c = X.shape
     k = m // rows
     if k < 2:
-        return np.linalg.qr(X, mode="r")
-    blocks = np.linalg.qr(X[: k * rows].reshape(k, rows, c), mode="r")  # (k, c, c)
+        return np.asarray(np.linalg.qr(X, mode="r"))
+    blocks = np.asarray(np.linalg.qr(X[: k * rows].reshape(k, rows, c), mode="r"))  # (k, c, c)
     return _tall_r(np.concatenate([blocks.reshape(-1, c), X[k * rows :]]), rows)
+
+
+#: Motions per block of the stacked system: 4,096 motions are 49,152 rows, 5 MB.
+CHUNK_MOTIONS = 4096
+
+
+def _reduced_system(A: np.ndarray, B: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
+    """The stacked system ``(M, b)``, or for more than two motions the 12 rows that stand for it.
+
+    Tall (12 rows per motion): the R of a QR of ``[M | b]`` keeps everything the least squares and the
+    singular values need (``M = Q R``, so ``|M x - b| = |R x - Q^T b| + const`` and M, R share their
+    singular values and right vectors), and the SVDs run on 12 rows, not 12 M. Built and reduced
+    ``CHUNK_MOTIONS`` motions at a time, so that memory stays a few MB whatever the number of motions.
+    """
+    if A.shape[0] <= 2:
+        return kronecker_system(A, B, L)
+    parts = [
+        _tall_r(_augmented_rows(A[k : k + CHUNK_MOTIONS], B[k : k + CHUNK_MOTIONS], L).reshape(-1, 13))
+        for k in range(0, A.shape[0], CHUNK_MOTIONS)
+    ]
+    Rb = parts[0] if len(parts) == 1 else _tall_r(np.concatenate(parts))
+    return Rb[:12, :12], Rb[:12, 12]
+
+
+def reduced_scaled_system(A: np.ndarray, B: np.ndarray, Q: np.ndarray, L: float | None = None) -> np.ndarray:
+    """At most 12 rows with the singular values and right vectors of the scaled system with ``t_X``
+    restricted to ``Q`` (columns ``[vec R_X; Q^T t_X / L]``; :func:`_reduced_system`): for an SVD of it."""
+    M, _ = _reduced_system(A, B, length_scale(A) if L is None else L)
+    return np.concatenate([M[:, :9], M[:, 9:] @ Q], axis=1)
 
 
 def _lstsq(M: np.ndarray, b: np.ndarray, rtol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -159,16 +199,16 @@ def solve_translation(
     C = ((A[:, :3, :3] - np.eye(3)) @ Q).reshape(-1, Q.shape[1])
     d = (np.einsum("ij,mj->mi", R_X, B[:, :3, 3]) - A[:, :3, 3]).reshape(-1)
     x, _, _ = _lstsq(C, d, rank_rtol)
-    return Q @ x
+    return np.asarray(Q @ x)
 
 
 def orthonormal_complement(u: np.ndarray) -> np.ndarray:
     """Two orthonormal columns spanning the plane orthogonal to ``u``, shape (3, 2)."""
     U, _, _ = np.linalg.svd(np.asarray(u, dtype=float).reshape(3, 1))
-    return U[:, 1:]
+    return np.asarray(U[:, 1:])
 
 
-def _describe_null_vector(v: np.ndarray, x_frame: str) -> dict:
+def _describe_null_vector(v: np.ndarray, x_frame: str) -> dict[str, Any]:
     """Words and vector for one unresolved direction in ``[vec R_X; t_X / L]``."""
     rot, trans = np.linalg.norm(v[:9]), np.linalg.norm(v[9:])
     vec = [float(c) for c in v]
@@ -235,13 +275,7 @@ def kronecker_from_motions(
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
     L = length_scale(A)
-    M, b = kronecker_system(A, B, L)
-    if M.shape[0] > 2 * M.shape[1]:
-        # Tall system (12 rows per motion): one QR of [M | b] keeps everything the least squares and
-        # the singular values need (M = Q R, so |M x - b| = |R x - Q^T b| + const and M, R share
-        # their singular values and right vectors), and the SVDs below run on 12 rows, not 12 M.
-        Rb = _tall_r(np.column_stack([M, b]))
-        M, b = Rb[:12, :12], Rb[:12, 12]
+    M, b = _reduced_system(A, B, L)
     Q = np.eye(3) if translation_basis is None else np.asarray(translation_basis, dtype=float)
     if fixed_rotation_rows is None:
         W = np.eye(9)
@@ -283,7 +317,7 @@ def solve_kronecker(
     *,
     pairs: str = "all",
     rank_rtol: float = RANK_RTOL,
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Hand-eye calibration by the scaled Kronecker system (docs/solvers.md#kronecker-vectorisation).
 
     Parameters

@@ -53,7 +53,7 @@ def _split(T: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
     return [np.ascontiguousarray(R) for R in T[:, :3, :3]], [t.reshape(3, 1).copy() for t in T[:, :3, 3]]
 
 
-def _transform(R, t) -> np.ndarray:
+def _transform(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     return se3.make_T(np.asarray(R, dtype=float), np.asarray(t, dtype=float).reshape(3))
 
 

@@ -44,30 +44,47 @@ where that is larger (:func:`jackknife_covariance`: poses sharing errors with th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.chain import cam_T_target, perturb
 from handeye_cli.core.names import Configuration
+from handeye_cli.core.solve import axis_sigmas
 from handeye_cli.core.solve.crlb import PairProblem, whitening  # noqa: F401 (re-exported)
 from handeye_cli.core.solve.refine_model import (  # noqa: F401 (re-exported)
     _CAM_GROUPS,
     CAM_MODELS,
+    MIN_SIGMA_FRACTION,
+    OUTLIER_FACTOR,
     Linearised,
     _components,
+    component_terms,
+    data_covariance,
     height_row,
+    jackknife_blocks,
+    jackknife_covariance,
+    jackknife_factor,
+    jackknife_spread,
     linearise,
+    normal_equations,
+    residual_covariance,
+    robust_weights,
+    robust_weights_of_norms,
+    sandwich_covariance,
+    update_components,
+    weighted_cost,
+    whitened_norms,
 )
 from handeye_cli.core.solve.vertical import VerticalConstraint
+
+if TYPE_CHECKING:
+    from handeye_cli.core.solve.variance import ComponentEstimate
 from handeye_cli.errors import InputError, UnsolvableError
 
 LOSSES: tuple[str, ...] = ("linear", "soft_l1", "huber", "cauchy")
 
-#: Smallest sigma taken from the data, as a fraction of the stated one (noise-free poses).
-MIN_SIGMA_FRACTION = 1e-3
-#: A pose whose whitened residual exceeds this many times ``f_scale`` (in MAD scales) gets weight 0.
-OUTLIER_FACTOR = 3.0
 #: Default bend of the robust loss, in MAD scales of the per-pose RMS whitened residual: 2.0 is a
 #: chi-square(6) of 24, p = 5e-4 for a pose of the model.
 F_SCALE = 2.0
@@ -77,6 +94,16 @@ STEP_RTOL = 1e-6
 #: between iterations and their sigmas change by less than this fraction.
 SETTLED_FRACTION = 0.01
 MAX_ITERATIONS = 100
+#: Larger sets start from this many evenly spaced poses (iterated to convergence, noise and weights with
+#: them), then take at most ``FULL_ITERATIONS`` Gauss-Newton steps on every pose: a step over 100,000 poses
+#: is a second, and 20 to 100 of them (the variance components converge linearly) would be minutes.
+SUBSAMPLE_POSES = 3000
+FULL_ITERATIONS = 4
+#: ... stopping when X and Y move by less than this fraction of their sigma (and the sigmas change by less).
+FULL_SETTLED_FRACTION = 0.05
+#: Up to this many poses the data's covariance is the block jackknife's, beyond it the block sandwich's
+#: (:func:`data_covariance`; docs/large-sets.md#the-reported-covariance).
+SANDWICH_MIN_POSES = 1000
 #: Blocks of consecutive poses in the jackknife covariance: the mean ratio over 12 parameters from 20 blocks
 #: has a relative sd of sqrt(2 / (19 * 12)) = 0.09, so a model that holds is inflated by little.
 JACKKNIFE_BLOCKS = 20
@@ -116,87 +143,23 @@ class RefineResult:
     sigma_Y_deg: np.ndarray
     sigma_Y_mm: np.ndarray
     robot_corrections: np.ndarray
-    diagnostics: dict
-    noise: object = None
+    diagnostics: dict[str, Any]
+    noise: ComponentEstimate | None = None
     weights: np.ndarray | None = None
 
 
-def _covariance(Q: dict, theta: dict) -> np.ndarray:
+def _covariance(Q: dict[str, np.ndarray], theta: dict[str, float]) -> np.ndarray:
     S = sum(theta[g] ** 2 * Q[g] for g in Q)
-    return 0.5 * (S + np.swapaxes(S, 1, 2))
+    return np.asarray(0.5 * (S + np.swapaxes(S, 1, 2)))
 
 
-def robust_weights(r: np.ndarray, loss: str, f_scale: float) -> tuple[np.ndarray, float]:
-    """Per-pose weights from whitened residuals ``r`` (N, k), and the data's scale (from the median norm)."""
-    n = r.shape[0]
-    if loss == "linear":
-        return np.ones(n), 1.0
-    # the scale from each pose's whitened norm, not from the pooled components: a component the data
-    # hold exactly (noise-free rotations, a sigma at its floor) would put the pooled median near zero
-    # and weigh every pose out. For Gaussian residuals, |r_i|^2 is chi-square with k degrees of freedom,
-    # whose median is k (1 - 2 / (9 k))^3 (Wilson-Hilferty).
-    k = r.shape[1]
-    u = np.linalg.norm(r, axis=1) / np.sqrt(k)
-    from handeye_cli.core.solve.variance import median
-
-    scale = median(u) / (1.0 - 2.0 / (9.0 * k)) ** 1.5
-    if not scale > MIN_SIGMA_FRACTION:
-        # below the sigmas' floor: the residuals are round-off (noise-free poses), nothing to weigh
-        return np.ones(n), scale
-    u = u / scale
-    z = (u / f_scale) ** 2
-    if loss == "huber":
-        w = np.where(z <= 1.0, 1.0, 1.0 / np.sqrt(np.maximum(z, 1.0)))
-    elif loss == "soft_l1":
-        w = 1.0 / np.sqrt(1.0 + z)
-    else:
-        w = 1.0 / (1.0 + z)
-    return np.where(u > OUTLIER_FACTOR * f_scale, 0.0, w), scale
+_normal = normal_equations
+_cost = weighted_cost
 
 
-def _normal(lin: Linearised, Pw: np.ndarray, w: np.ndarray):
-    """``N = sum w J^T S^-1 J`` (+ height) and ``b = sum w J^T S^-1 e``."""
-    JtP = w[:, None, None] * (np.swapaxes(lin.J, 1, 2) @ Pw)
-    N = (JtP @ lin.J).sum(0)
-    b = (JtP @ lin.e[..., None]).sum(0)[:, 0]
-    if lin.height is not None:
-        N = N + np.outer(lin.height_grad, lin.height_grad)
-        b = b + lin.height_grad * lin.height
-    return N, b
-
-
-def _cost(e: np.ndarray, Pw: np.ndarray, w: np.ndarray, height: float | None) -> float:
-    quad = np.sum(w * np.sum(e * (Pw @ e[..., None])[..., 0], axis=1))
-    return float(quad + (height**2 if height is not None else 0.0))
-
-
-def update_components(lin, Q, theta, Pw, w, N_inv, given, floors) -> tuple[dict, dict, dict]:
-    """One Foerstner step of every variance component (module docstring); the new sigmas, redundancies, estimated."""
-    from handeye_cli.core.solve.variance import MAX_NEWTON_POWER, MIN_REDUNDANCY, NEWTON_RANGE
-
-    Pe = w[:, None] * (Pw @ lin.e[..., None])[..., 0]  # w P e per pose
-    PJ = w[:, None, None] * (Pw @ lin.J)  # w P J per pose
-    new, redundancy, estimated = dict(theta), {}, {}
-    for g, Qg in Q.items():
-        Sg = theta[g] ** 2 * Qg
-        omega = float(np.sum(Pe * (Sg @ Pe[..., None])[..., 0]))
-        rows = float(
-            np.sum(w * np.sum(Pw * np.swapaxes(Sg, 1, 2), axis=(1, 2)))
-        )  # the component's rows' worth
-        r = rows - float(np.sum(N_inv * (np.swapaxes(PJ, 1, 2) @ Sg @ PJ).sum(0)))
-        redundancy[g] = r
-        if r < MIN_REDUNDANCY:
-            new[g], estimated[g] = given[g], False
-            continue
-        ratio = omega / r
-        power = (
-            min(0.5 * (1.0 + rows / r), MAX_NEWTON_POWER) if 1 / NEWTON_RANGE < ratio < NEWTON_RANGE else 1.0
-        )
-        new[g], estimated[g] = max(theta[g] * ratio ** (0.5 * power), floors[g]), True
-    return new, redundancy, estimated
-
-
-def _check(loss, dof, f_scale, sigmas, constraint):
+def _check(
+    loss: str, dof: int, f_scale: float, sigmas: dict[str, float], constraint: VerticalConstraint | None
+) -> tuple[VerticalConstraint | None, str | None]:
     if loss not in LOSSES:
         raise InputError(f"loss: expected one of {', '.join(LOSSES)}, got {loss!r}")
     if dof not in (4, 6):
@@ -212,7 +175,14 @@ def _check(loss, dof, f_scale, sigmas, constraint):
     return constraint, None
 
 
-def _given(per_pose, cam_model, cam_sigma_deg, cam_sigma_mm, robot_sigma_deg, robot_sigma_mm) -> dict:
+def _given(
+    per_pose: bool,
+    cam_model: str,
+    cam_sigma_deg: float,
+    cam_sigma_mm: float,
+    robot_sigma_deg: float,
+    robot_sigma_mm: float,
+) -> dict[str, float]:
     start = {0: np.radians(cam_sigma_deg), 3: cam_sigma_mm / 1e3}
     given = {"cam_scale": 1.0} if per_pose else {g: start[k] for g, k, _ in _CAM_GROUPS[cam_model]}
     given.update({"robot_rad": np.radians(robot_sigma_deg), "robot_m": robot_sigma_mm / 1e3})
@@ -222,39 +192,46 @@ def _given(per_pose, cam_model, cam_sigma_deg, cam_sigma_mm, robot_sigma_deg, ro
 class _Solver:
     """The iteration state of :func:`refine`: X, Y, the sigmas and the robust weights, updated together."""
 
-    def __init__(
-        self, P, C, configuration, X0, Y0, dof, constraint, source, cam_cov, given, loss, f_scale, cam_model
-    ):
-        self.P, self.C_inv, self.cfg, self.cam_R, self.cam_model = (
-            P,
-            se3.invert_T(C),
-            configuration,
-            C[:, :3, :3],
-            cam_model,
-        )
+    def __init__(  # noqa: PLR0913 (the iteration's whole state)
+        self,
+        P: np.ndarray,
+        C: np.ndarray,
+        configuration: Configuration,
+        X0: np.ndarray,
+        Y0: np.ndarray,
+        dof: int,
+        constraint: VerticalConstraint | None,
+        source: str | None,
+        cam_cov: np.ndarray | None,
+        loss: str,
+        f_scale: float,
+        cam_model: str,
+    ) -> None:
+        self.P, self.C_inv, self.cfg, self.cam_R = P, se3.invert_T(C), configuration, C[:, :3, :3]
         self.X, self.Y, self.dof, self.constraint, self.source = X0, Y0, dof, constraint, source
-        self.cam_cov, self.given, self.loss, self.f_scale = cam_cov, given, loss, f_scale
-        self.theta = dict(given)
-        self.floors = {g: MIN_SIGMA_FRACTION * v for g, v in given.items()}
+        self.cam_cov, self.loss, self.f_scale, self.cam_model = cam_cov, loss, f_scale, cam_model
+        self.theta: dict[str, float] = {}
         self.w = np.ones(P.shape[0])
         self.scale = 1.0
         self.lam = 1e-6
 
-    def linearise(self, X, Y) -> Linearised:
-        return linearise(self.P, self.C_inv, self.cfg, X, Y, self.dof, self.constraint, self.source)
+    def linearise(self) -> Linearised:
+        return linearise(self.P, self.C_inv, self.cfg, self.X, self.Y, self.dof, self.constraint, self.source)
 
-    def weigh(self, lin: Linearised):
-        """The residuals' inverse covariances at the current sigmas and their robust weights."""
-        Q = _components(lin, self.cam_cov, self.cam_model, self.dof, self.cam_R)
-        L = np.linalg.cholesky(_covariance(Q, self.theta))
-        L_inv = np.linalg.inv(L)
-        Pw = np.swapaxes(L_inv, 1, 2) @ L_inv
-        self.w, self.scale = robust_weights(np.einsum("nij,nj->ni", L_inv, lin.e), self.loss, self.f_scale)
+    def weigh(
+        self, lin: Linearised, components: bool = True
+    ) -> tuple[dict[str, np.ndarray] | None, np.ndarray]:
+        """The residuals' inverse covariances at the current sigmas and their robust weights (and the
+        variance components' unit covariances, for their update, when asked: None otherwise)."""
+        Q = _components(lin, self.cam_cov, self.cam_model, self.dof, self.cam_R) if components else None
+        S = residual_covariance(lin, self.cam_cov, self.cam_model, self.dof, self.cam_R, self.theta)
+        Pw = np.linalg.inv(S)
+        Pw = 0.5 * (Pw + np.swapaxes(Pw, 1, 2))
+        self.w, self.scale = robust_weights_of_norms(whitened_norms(lin.e, Pw), 6, self.loss, self.f_scale)
         return Q, Pw
 
-    def step(self, lin: Linearised, Pw: np.ndarray, N: np.ndarray, N_inv: np.ndarray) -> float:
+    def step(self, lin: Linearised, Pw: np.ndarray, N: np.ndarray, b: np.ndarray, N_inv: np.ndarray) -> float:
         """One Levenberg-Marquardt step at fixed weights; returns the largest move over its sigma."""
-        _, b = _normal(lin, Pw, self.w)
         cost0 = _cost(lin.e, Pw, self.w, lin.height)
         D = np.diag(np.diag(N))
         delta = np.zeros(12)
@@ -265,7 +242,7 @@ class _Solver:
                 delta = np.zeros(12)
             X, Y = perturb(self.X, delta[:6]), perturb(self.Y, delta[6:])
             e = se3.log_se3(self.C_inv @ cam_T_target(self.cfg, X, Y, self.P))
-            h = height_row(self.constraint, self.source, self.P, X, Y)[0] if self.dof == 4 else None
+            h = height_row(self.constraint, self.source or "", self.P, X, Y)[0] if self.dof == 4 else None
             if _cost(e, Pw, self.w, h) <= cost0 or not np.any(delta):
                 self.X, self.Y, self.lam = X, Y, max(self.lam / 10.0, 1e-12)
                 break
@@ -274,6 +251,23 @@ class _Solver:
             delta = np.zeros(12)
         sd = np.sqrt(np.abs(np.diag(N_inv)))
         return float(np.max(np.abs(delta) / np.where(sd > 0, sd, 1.0)))
+
+
+def _subsample(n: int) -> np.ndarray | None:
+    """Evenly spaced poses for the start of a large set (every part of a stream), or None when small."""
+    if n <= SUBSAMPLE_POSES:
+        return None
+    return np.unique(np.linspace(0, n - 1, SUBSAMPLE_POSES).round().astype(int))
+
+
+def _continue_from(s: _Solver, start: RefineResult, given: dict[str, float]) -> set[str]:
+    """Start the solver at the subsample's X, Y and noise; the components frozen there stay frozen."""
+    s.X, s.Y = start.X, start.Y
+    if start.noise is None:
+        return set()
+    s.theta = dict(start.noise.sigmas)
+    estimated = start.noise.estimated
+    return {g for g, v in s.theta.items() if v != given[g] and not estimated[g]}
 
 
 def refine(
@@ -327,8 +321,9 @@ def refine(
         tilt / roll and lateral / depth sigmas in the camera frame (all start at the given sigmas).
     covariance : {"model", "model_or_jackknife"}
         The reported covariance: ``inv(N)``, or ``max(1, k) inv(N)`` with ``k`` the mean ratio of the
-        linearised block jackknife's to it (``diagnostics``: ``jackknife_factor``, ``covariance_model``,
-        ``covariance_jackknife``).
+        data's own covariance to it (:func:`data_covariance`: the linearised block jackknife up to
+        ``SANDWICH_MIN_POSES`` poses, the block sandwich beyond; ``diagnostics``: ``jackknife_factor``,
+        ``covariance_check``, ``covariance_model``, ``covariance_jackknife``).
 
     Raises
     ------
@@ -363,20 +358,36 @@ def refine(
     given = _given(
         cam_cov is not None, cam_model, cam_sigma_deg, cam_sigma_mm, robot_sigma_deg, robot_sigma_mm
     )
-    s = _Solver(
-        P, C, configuration, X0, Y0, dof, constraint, source, cam_cov, given, loss, f_scale, cam_model
-    )
+    s = _Solver(P, C, configuration, X0, Y0, dof, constraint, source, cam_cov, loss, f_scale, cam_model)
+    s.theta = dict(given)
+    floors = {g: MIN_SIGMA_FRACTION * v for g, v in given.items()}
+    frozen: set[str] = set()
     redundancy, estimated = {g: float("nan") for g in given}, dict.fromkeys(given, False)
-    settled, status, sd_before = 0, 0, None
-    for iteration in range(1, MAX_ITERATIONS + 1):  # noqa: B007 (reported)
-        lin = s.linearise(s.X, s.Y)
-        Q, Pw = s.weigh(lin)
-        N, _ = _normal(lin, Pw, s.w)
+    max_iterations, pick = MAX_ITERATIONS, _subsample(n)
+    start = None
+    if pick is not None:
+        # a large set: iterate to the optimum, its sigmas and weights on an evenly spaced subsample, then
+        # a few Gauss-Newton steps on every pose from there (each full step one pass over the poses)
+        start = refine(
+            P[pick], C[pick], configuration, X0, Y0, **sigmas, dof=dof, constraint=constraint, loss=loss,
+            f_scale=f_scale, cam_covariances=None if cam_cov is None else cam_cov[pick],
+            estimate_noise=estimate_noise, cam_model=cam_model, covariance="model",
+        )  # fmt: skip
+        max_iterations, frozen = FULL_ITERATIONS, _continue_from(s, start, given)
+    settled, status, sd_before, iteration = 0, 0, None, 0
+    for iteration in range(1, max_iterations + 1):  # noqa: B007 (reported)
+        lin = s.linearise()
+        Q, Pw = s.weigh(lin, components=estimate_noise)
+        N, b = _normal(lin, Pw, s.w)
         N_inv = np.linalg.pinv(N)
         theta = s.theta
-        if estimate_noise:  # the sigmas at the current X, Y; the step below uses the previous ones
-            s.theta, redundancy, estimated = update_components(lin, Q, theta, Pw, s.w, N_inv, given, s.floors)
-        moved = s.step(lin, Pw, N, N_inv)
+        if (
+            Q is not None
+        ):  # estimate_noise: the sigmas at the current X, Y; the step below uses the previous ones
+            s.theta, redundancy, estimated = update_components(
+                lin, Q, theta, Pw, s.w, N_inv, given, floors, frozen
+            )
+        moved = s.step(lin, Pw, N, b, N_inv)
         sd = np.sqrt(np.abs(np.diag(N_inv)))
         change = (
             0.0
@@ -386,27 +397,39 @@ def refine(
         sd_before = sd
         # X and Y no longer move and their sigmas no longer change (a split of the noise between the camera
         # and the robot that the data cannot see may still drift: it moves neither), twice in a row
-        settled = settled + 1 if moved < SETTLED_FRACTION and change < SETTLED_FRACTION else 0
-        if settled >= 2 and (moved < STEP_RTOL or estimate_noise):
+        tol = SETTLED_FRACTION if start is None else FULL_SETTLED_FRACTION
+        settled = settled + 1 if moved < tol and change < tol else 0
+        if settled >= (2 if start is None else 1) and (
+            moved < STEP_RTOL or estimate_noise or start is not None
+        ):
             status = 1
             break
-    Q, Pw = s.weigh(s.linearise(s.X, s.Y))
-    for _ in range(10):  # the minimum at the final sigmas and weights, to STEP_RTOL of its sigma
-        lin = s.linearise(s.X, s.Y)
-        N, _ = _normal(lin, Pw, s.w)
-        if s.step(lin, Pw, N, np.linalg.pinv(N)) < STEP_RTOL:
-            break
-    lin = s.linearise(s.X, s.Y)
-    Q, Pw = s.weigh(lin)
+    polish = (
+        start is None or not status
+    )  # a large set settled: its last step moved < FULL_SETTLED_FRACTION sigma
+    if start is not None:
+        status = int(status and start.diagnostics["status"])
+        iteration += start.diagnostics["iterations"]
+    if polish:  # the minimum at the final sigmas and weights, to STEP_RTOL of its sigma
+        lin = s.linearise()
+        _, Pw = s.weigh(lin, components=False)
+        for _ in range(10):
+            N, b = _normal(lin, Pw, s.w)
+            if s.step(lin, Pw, N, b, np.linalg.pinv(N)) < (
+                STEP_RTOL if start is None else FULL_SETTLED_FRACTION
+            ):
+                break
+            lin = s.linearise()
+    lin = s.linearise()
+    _, Pw = s.weigh(lin, components=False)
     N, _ = _normal(lin, Pw, s.w)
     eig = np.linalg.eigvalsh(N)
     if not eig[0] > 1e-14 * eig[-1]:
         raise UnsolvableError("refine: the information of X and Y is singular (4-DOF: give the height)")
     cov_model = np.linalg.inv(N)
-    cov_jackknife = jackknife_covariance(lin, Pw, s.w, JACKKNIFE_BLOCKS)
-    factor = jackknife_factor(cov_model, cov_jackknife)
+    check, cov_data = data_covariance(lin, Pw, s.w, N, JACKKNIFE_BLOCKS, SANDWICH_MIN_POSES)
+    factor = jackknife_factor(cov_model, cov_data)
     cov = max(factor, 1.0) * cov_model if covariance == "model_or_jackknife" else cov_model
-    sd = np.sqrt(np.diag(cov))
     noise = None
     if estimate_noise:
         noise = ComponentEstimate(
@@ -433,23 +456,23 @@ def refine(
         "dof": dof,
         "covariance": covariance,
         "covariance_model": cov_model,
+        "covariance_check": check,
         "jackknife_factor": factor,
-        "covariance_jackknife": cov_jackknife,
+        "covariance_jackknife": cov_data,
+        "start": "all poses" if pick is None else f"{len(pick)} evenly spaced poses, then {n}",
         "constraint": None
-        if dof == 6
+        if constraint is None or source is None
         else {"source": source, "value_m": getattr(constraint, source), "sigma_m": constraint.sigma_m},
     }
-    S_P = _robot_covariance(dof, s.theta)
-    xi = -np.einsum("ij,nkj,nkl,nl->ni", S_P, lin.J_P, Pw, lin.e)  # best robot correction given X, Y
+    # the best robot correction given X and Y: -Sigma_P J_P^T inv(S) e, Sigma_P diagonal
+    S_P = np.diag(_robot_covariance(dof, s.theta))
+    xi = -S_P * np.einsum("nkj,nk->nj", lin.J_P, np.einsum("nkl,nl->nk", Pw, lin.e))
     corrections = xi if dof == 6 else np.concatenate([np.zeros((n, 2)), xi[:, 3:4], xi[:, :3]], axis=1)
     return RefineResult(
         X=s.X,
         Y=s.Y,
         covariance=cov,
-        sigma_X_deg=np.degrees(sd[:3]),
-        sigma_X_mm=1e3 * sd[3:6],
-        sigma_Y_deg=np.degrees(sd[6:9]),
-        sigma_Y_mm=1e3 * sd[9:12],
+        **axis_sigmas(cov),
         robot_corrections=corrections,
         diagnostics=diagnostics,
         noise=noise,
@@ -457,29 +480,6 @@ def refine(
     )
 
 
-def jackknife_covariance(lin: Linearised, Pw: np.ndarray, w: np.ndarray, blocks: int) -> np.ndarray:
-    """The delete-a-block jackknife covariance of X and Y, linearised at the solution (one 12x12 solve a block).
-
-    ``G`` blocks of consecutive poses (a pose per block when there are fewer than ``blocks``); without
-    block b the estimate moves by ``delta_b = inv(N - N_b) g_b``, ``g_b = sum_(i in b) w_i J_i^T inv(S_i) e_i``,
-    and the covariance is ``(G-1)/G sum_b (delta_b - mean)(delta_b - mean)^T``. Right whatever the noise's
-    covariance, and with errors correlated between neighbouring poses (a stream), as long as the blocks are
-    independent; the model's ``inv(N)`` is right only if every ``S_i`` is and the poses are independent.
-    """
-    JtP = w[:, None, None] * (np.swapaxes(lin.J, 1, 2) @ Pw)
-    g, Ni = (JtP @ lin.e[..., None])[..., 0], JtP @ lin.J
-    N, _ = _normal(lin, Pw, w)
-    groups = np.array_split(np.arange(g.shape[0]), min(blocks, g.shape[0]))
-    d = np.stack([np.linalg.pinv(N - Ni[b].sum(0)) @ g[b].sum(0) for b in groups])
-    d = d - d.mean(0)
-    return (len(groups) - 1.0) / len(groups) * (d.T @ d)
-
-
-def jackknife_factor(cov_model: np.ndarray, cov_jackknife: np.ndarray) -> float:
-    """``trace(inv(cov_model) cov_jackknife) / 12``: the mean ratio of the two, 1 when the model holds."""
-    return float(np.trace(np.linalg.solve(cov_model, cov_jackknife)) / cov_model.shape[0])
-
-
-def _robot_covariance(dof: int, theta: dict) -> np.ndarray:
+def _robot_covariance(dof: int, theta: dict[str, float]) -> np.ndarray:
     r, m = theta["robot_rad"] ** 2, theta["robot_m"] ** 2
     return np.diag([r, r, r, m, m, m] if dof == 6 else [m, m, m, r])

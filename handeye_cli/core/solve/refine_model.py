@@ -1,19 +1,27 @@
 """The pose-pair residual and its analytic Jacobians (docs/solvers.md#pose-pairs-only).
 
 ``e_i = log(inv(C_i) C_pred_i)`` over left perturbations of X, Y and each robot pose, and the
-4-DOF height row, and the variance components of the residual's covariance; used by
-:mod:`handeye_cli.core.solve.refine` and :mod:`handeye_cli.core.solve.crlb`.
+4-DOF height row, the variance components of the residual's covariance, the normal equations
+and the covariance checks from the data (block jackknife, block sandwich); used by
+:mod:`handeye_cli.core.solve.refine` and :mod:`handeye_cli.core.solve.crlb`. Every sum over the
+poses is one batched 6x6 product and one GEMM (100,000 poses: a few tenths of a second).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from handeye_cli.core import se3
 from handeye_cli.core.chain import cam_T_target
 from handeye_cli.core.names import Configuration
+
+#: Smallest sigma taken from the data, as a fraction of the stated one (noise-free poses).
+MIN_SIGMA_FRACTION = 1e-3
+#: A pose whose whitened residual exceeds this many times ``f_scale`` (in MAD scales) gets weight 0.
+OUTLIER_FACTOR = 3.0
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
@@ -48,7 +56,7 @@ def _right_jacobian_inverse(phi: np.ndarray) -> np.ndarray:
     small = theta < 1e-6
     safe = np.where(small, 1.0, theta)
     c = np.where(small, 1.0 / 12.0, 1.0 / safe**2 - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe)))
-    return np.eye(3) + 0.5 * K + c * (K @ K)
+    return np.asarray(np.eye(3) + 0.5 * K + c * (K @ K))
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,7 +70,9 @@ class Linearised:
     height_grad: np.ndarray | None  # (12,) its gradient
 
 
-def height_row(constraint, source: str, P: np.ndarray, X: np.ndarray, Y: np.ndarray):
+def height_row(
+    constraint: Any, source: str, P: np.ndarray, X: np.ndarray, Y: np.ndarray
+) -> tuple[float, np.ndarray]:
     """The 4-DOF height row (docs/four-dof.md#in-the-refinement), whitened, and its gradient over ``[X | Y]``."""
     g = np.zeros(12)
     if source == "target_height_m":
@@ -75,7 +85,16 @@ def height_row(constraint, source: str, P: np.ndarray, X: np.ndarray, Y: np.ndar
     return (predicted - getattr(constraint, source)) / sigma, g / sigma
 
 
-def linearise(P, C_inv, configuration, X, Y, dof, constraint=None, source=None) -> Linearised:
+def linearise(
+    P: np.ndarray,
+    C_inv: np.ndarray,
+    configuration: Configuration,
+    X: np.ndarray,
+    Y: np.ndarray,
+    dof: int,
+    constraint: Any = None,
+    source: str | None = None,
+) -> Linearised:
     """``e_i`` and its Jacobians over left perturbations of X, Y and each robot pose (module docstring).
 
     With ``E_i = inv(C_i) C_pred_i`` and ``E' = E (I + delta)``: eye-to-hand ``delta = Ad_inv(P Y) (Delta_P - Delta_X)``
@@ -100,7 +119,7 @@ def linearise(P, C_inv, configuration, X, Y, dof, constraint=None, source=None) 
     J_P = D @ (A_P @ _twist_of_perturbation(P[:, :3, 3]))
     if dof == 4:
         J_P = J_P[..., [3, 4, 5, 2]]  # [d_x, d_y, d_z, yaw]
-    h, g = height_row(constraint, source, P, X, Y) if dof == 4 else (None, None)
+    h, g = height_row(constraint, source or "", P, X, Y) if dof == 4 else (None, None)
     return Linearised(e=e, J=J, J_P=J_P, height=h, height_grad=g)
 
 
@@ -119,7 +138,9 @@ _CAM_GROUPS = {
 }
 
 
-def _components(lin: Linearised, cam_cov, cam_model: str, dof: int, cam_R=None) -> dict[str, np.ndarray]:
+def _components(
+    lin: Linearised, cam_cov: np.ndarray | None, cam_model: str, dof: int, cam_R: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
     """Unit covariance of each variance component in the residual space, (N, 6, 6) each.
 
     A camera-frame covariance ``Sigma`` of ``[omega, d]`` (``R' = exp(omega) R``, ``t' = t + d``) is
@@ -130,12 +151,244 @@ def _components(lin: Linearised, cam_cov, cam_model: str, dof: int, cam_R=None) 
     if cam_cov is not None:
         out["cam_scale"] = cam_cov
     else:
+        R = np.asarray(cam_R)  # the camera's rotations: needed without per-pose covariances
         for name, k, axes in _CAM_GROUPS[cam_model]:
             Q = np.zeros((n, 6, 6))
-            Q[:, k : k + 3, k : k + 3] = np.swapaxes(cam_R, 1, 2) @ (np.asarray(axes, float)[:, None] * cam_R)
+            Q[:, k : k + 3, k : k + 3] = np.swapaxes(R, 1, 2) @ (np.asarray(axes, float)[:, None] * R)
             out[name] = Q
     rot, trans = (slice(0, 3), slice(3, 6)) if dof == 6 else (slice(3, 4), slice(0, 3))
     for name, sl in (("robot_rad", rot), ("robot_m", trans)):
         Jg = lin.J_P[..., sl]
         out[name] = Jg @ np.swapaxes(Jg, 1, 2)
     return out
+
+
+def residual_covariance(
+    lin: Linearised,
+    cam_cov: np.ndarray | None,
+    cam_model: str,
+    dof: int,
+    cam_R: np.ndarray,
+    theta: dict[str, float],
+) -> np.ndarray:
+    """``S_i = sum_g theta_g^2 Q_g,i`` (:func:`_components`) formed directly, without a dense 6x6 per
+    component: one 3x3 product per camera block and one 6x6 product for the robot (N, 6, 6)."""
+    if cam_cov is not None:
+        S = theta["cam_scale"] ** 2 * cam_cov
+    else:
+        S = np.zeros((lin.e.shape[0], 6, 6))
+        for k in (0, 3):
+            d = sum(
+                (theta[g] ** 2 * np.asarray(axes, float) for g, j, axes in _CAM_GROUPS[cam_model] if j == k),
+                np.zeros(3),
+            )
+            S[:, k : k + 3, k : k + 3] = np.swapaxes(cam_R, 1, 2) @ (d[:, None] * cam_R)
+    r, m = theta["robot_rad"] ** 2, theta["robot_m"] ** 2
+    d_P = np.array([r, r, r, m, m, m] if dof == 6 else [m, m, m, r])
+    S = S + (lin.J_P * d_P) @ np.swapaxes(lin.J_P, 1, 2)
+    return np.asarray(0.5 * (S + np.swapaxes(S, 1, 2)))
+
+
+def whitened_norms(e: np.ndarray, Pw: np.ndarray) -> np.ndarray:
+    """``e_i^T inv(S_i) e_i`` per pose (N,), ``Pw = inv(S)``: the squared whitened residual."""
+    return np.asarray(np.einsum("ni,nij,nj->n", e, Pw, e))
+
+
+def normal_equations(lin: Linearised, Pw: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``N = sum w J^T S^-1 J`` (+ height) and ``b = sum w J^T S^-1 e``: one batched 6x6 product and one GEMM."""
+    n = lin.J.shape[0]
+    PJ = Pw @ lin.J  # (N, 6, 12)
+    wJ = (w[:, None, None] * lin.J).reshape(6 * n, 12)
+    N = wJ.T @ PJ.reshape(6 * n, 12)
+    N = 0.5 * (N + N.T)
+    b = PJ.reshape(6 * n, 12).T @ (w[:, None] * lin.e).reshape(6 * n)  # Pw symmetric: (Pw J)^T e = J^T Pw e
+    if lin.height is not None and lin.height_grad is not None:
+        N = N + np.outer(lin.height_grad, lin.height_grad)
+        b = b + lin.height_grad * lin.height
+    return N, b
+
+
+def weighted_cost(e: np.ndarray, Pw: np.ndarray, w: np.ndarray, height: float | None) -> float:
+    """``sum w e^T S^-1 e`` (+ the height row squared)."""
+    return float(np.dot(w, whitened_norms(e, Pw)) + (height**2 if height is not None else 0.0))
+
+
+def component_terms(
+    lin: Linearised,
+    Q: dict[str, np.ndarray],
+    theta: dict[str, float],
+    Pw: np.ndarray,
+    w: np.ndarray,
+    N_inv: np.ndarray,
+) -> dict[str, tuple[float, float, float]]:
+    """Per variance component g: ``Omega_g = e^T P S_g P e``, its rows' worth ``trace(P S_g)`` and its
+    redundancy ``r_g = trace(R S_g)``, ``R = P - P J inv(N) J^T P`` (weights ``w`` on P), ``S_g = theta_g^2 Q_g``.
+
+    ``sum_i trace(N_inv J_i^T P_i S_g,i P_i J_i) = sum_i <S_g,i, H_i>`` with ``H_i = P_i J_i N_inv J_i^T P_i``,
+    formed once for every component (one GEMM and one batched product), then an elementwise sum each.
+    """
+    n = lin.J.shape[0]
+    Pe = w[:, None] * np.einsum("nij,nj->ni", Pw, lin.e)  # w P e per pose
+    PJ = w[:, None, None] * (Pw @ lin.J)  # w P J per pose
+    H = (PJ.reshape(6 * n, 12) @ N_inv).reshape(n, 6, 12) @ np.swapaxes(PJ, 1, 2)
+    wPw = w[:, None, None] * Pw
+    out = {}
+    for g, Qg in Q.items():
+        s2 = theta[g] ** 2
+        omega = s2 * float(np.einsum("ni,nij,nj->", Pe, Qg, Pe))
+        rows = s2 * float(np.einsum("nij,nij->", wPw, Qg))  # Pw, Q symmetric: trace(Pw Q)
+        out[g] = (omega, rows, rows - s2 * float(np.einsum("nij,nij->", H, Qg)))
+    return out
+
+
+def block_scores(
+    lin: Linearised, Pw: np.ndarray, w: np.ndarray, groups: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per block of poses: its information ``N_b = sum w J^T S^-1 J`` (G, 12, 12) and score ``g_b`` (G, 12)."""
+    Ns, gs = [], []
+    for b in groups:
+        PJ = Pw[b] @ lin.J[b]
+        wJ = (w[b, None, None] * lin.J[b]).reshape(-1, 12)
+        Ns.append(wJ.T @ PJ.reshape(-1, 12))
+        gs.append(PJ.reshape(-1, 12).T @ (w[b, None] * lin.e[b]).reshape(-1))
+    return np.stack(Ns), np.stack(gs)
+
+
+def jackknife_blocks(n: int, blocks: int) -> list[np.ndarray]:
+    """Positions ``0 .. n-1`` in ``min(blocks, n)`` blocks of consecutive ones (sizes differ by at most 1)."""
+    return np.array_split(np.arange(n), min(blocks, n))
+
+
+def jackknife_spread(deltas: np.ndarray) -> np.ndarray:
+    """Delete-a-block jackknife covariance ``(G-1)/G sum_b (d_b - mean)(d_b - mean)^T`` of ``G`` refits' moves (G, p)."""
+    d = np.asarray(deltas, dtype=float)
+    d = d - d.mean(0)
+    return np.asarray((d.shape[0] - 1.0) / d.shape[0] * (d.T @ d))
+
+
+def jackknife_factor(cov_model: np.ndarray, cov_jackknife: np.ndarray) -> float:
+    """``trace(inv(cov_model) cov_jackknife) / 12``: the mean ratio of the two, 1 when the model holds."""
+    return float(np.trace(np.linalg.solve(cov_model, cov_jackknife)) / cov_model.shape[0])
+
+
+def data_covariance(
+    lin: Linearised, Pw: np.ndarray, w: np.ndarray, N: np.ndarray, blocks: int, sandwich_min_poses: int
+) -> tuple[str, np.ndarray]:
+    """The covariance of X and Y from the data's own scatter, and which estimator formed it.
+
+    ``"jackknife"`` (:func:`jackknife_covariance`) up to ``sandwich_min_poses`` poses, ``"sandwich"``
+    (:func:`sandwich_covariance`) beyond, over the same ``blocks`` blocks of consecutive poses
+    (docs/large-sets.md#the-reported-covariance).
+    """
+    groups = jackknife_blocks(lin.e.shape[0], blocks)
+    Nb, gb = block_scores(lin, Pw, w, groups)
+    if lin.e.shape[0] <= sandwich_min_poses:
+        return "jackknife", jackknife_spread(
+            np.stack([np.linalg.pinv(N - Nb[k]) @ gb[k] for k in range(len(groups))])
+        )
+    return "sandwich", _sandwich(N, gb)
+
+
+def jackknife_covariance(lin: Linearised, Pw: np.ndarray, w: np.ndarray, blocks: int) -> np.ndarray:
+    """The delete-a-block jackknife covariance of X and Y, linearised at the solution (one 12x12 solve a block).
+
+    ``G`` blocks of consecutive poses (a pose per block when there are fewer than ``blocks``); without
+    block b the estimate moves by ``delta_b = inv(N - N_b) g_b``, ``g_b = sum_(i in b) w_i J_i^T inv(S_i) e_i``,
+    and the covariance is ``(G-1)/G sum_b (delta_b - mean)(delta_b - mean)^T``. Right whatever the noise's
+    covariance, and with errors correlated between neighbouring poses (a stream), as long as the blocks are
+    independent; the model's ``inv(N)`` is right only if every ``S_i`` is and the poses are independent.
+    """
+    N, _ = normal_equations(lin, Pw, w)
+    groups = jackknife_blocks(lin.e.shape[0], blocks)
+    Nb, gb = block_scores(lin, Pw, w, groups)
+    return jackknife_spread(np.stack([np.linalg.pinv(N - Nb[k]) @ gb[k] for k in range(len(groups))]))
+
+
+def sandwich_covariance(lin: Linearised, Pw: np.ndarray, w: np.ndarray, blocks: int) -> np.ndarray:
+    """The block sandwich ``inv(N) [G/(G-1) sum_b (g_b - mean)(g_b - mean)^T] inv(N)`` over ``G`` blocks.
+
+    The first-order form of :func:`jackknife_covariance`: ``inv(N - N_b) = inv(N) + O(1/G)`` when no block
+    holds much of the information, as on a large set; it leaves out each block's pull on its own fit
+    (its leverage), which on a small set, a pose or two per block, is what the jackknife's refits see.
+    """
+    N, _ = normal_equations(lin, Pw, w)
+    _, gb = block_scores(lin, Pw, w, jackknife_blocks(lin.e.shape[0], blocks))
+    return _sandwich(N, gb)
+
+
+def _sandwich(N: np.ndarray, gb: np.ndarray) -> np.ndarray:
+    G = gb.shape[0]
+    d = gb - gb.mean(0)
+    N_inv = np.linalg.pinv(N)
+    return np.asarray(N_inv @ (G / (G - 1.0) * (d.T @ d)) @ N_inv)
+
+
+def robust_weights(r: np.ndarray, loss: str, f_scale: float) -> tuple[np.ndarray, float]:
+    """Per-pose weights from whitened residuals ``r`` (N, k), and the data's scale (from the median norm)."""
+    r = np.asarray(r, dtype=float)
+    return robust_weights_of_norms(np.sum(r**2, axis=1), r.shape[1], loss, f_scale)
+
+
+def robust_weights_of_norms(q: np.ndarray, k: int, loss: str, f_scale: float) -> tuple[np.ndarray, float]:
+    """:func:`robust_weights` from each pose's squared whitened norm ``q = |r_i|^2`` (N,) of ``k`` components."""
+    n = q.shape[0]
+    if loss == "linear":
+        return np.ones(n), 1.0
+    # the scale from each pose's whitened norm, not from the pooled components: a component the data
+    # hold exactly (noise-free rotations, a sigma at its floor) would put the pooled median near zero
+    # and weigh every pose out. For Gaussian residuals, |r_i|^2 is chi-square with k degrees of freedom,
+    # whose median is k (1 - 2 / (9 k))^3 (Wilson-Hilferty).
+    u = np.sqrt(np.maximum(q, 0.0) / k)
+    from handeye_cli.core.solve.variance import median
+
+    scale = median(u) / (1.0 - 2.0 / (9.0 * k)) ** 1.5
+    if not scale > MIN_SIGMA_FRACTION:
+        # below the sigmas' floor: the residuals are round-off (noise-free poses), nothing to weigh
+        return np.ones(n), scale
+    u = u / scale
+    z = (u / f_scale) ** 2
+    if loss == "huber":
+        w = np.where(z <= 1.0, 1.0, 1.0 / np.sqrt(np.maximum(z, 1.0)))
+    elif loss == "soft_l1":
+        w = 1.0 / np.sqrt(1.0 + z)
+    else:
+        w = 1.0 / (1.0 + z)
+    return np.where(u > OUTLIER_FACTOR * f_scale, 0.0, w), scale
+
+
+def update_components(
+    lin: Linearised,
+    Q: dict[str, np.ndarray],
+    theta: dict[str, float],
+    Pw: np.ndarray,
+    w: np.ndarray,
+    N_inv: np.ndarray,
+    given: dict[str, float],
+    floors: dict[str, float],
+    frozen: set[str] | None = None,
+) -> tuple[dict[str, float], dict[str, float], dict[str, bool]]:
+    """One Foerstner step of every variance component (module docstring); the new sigmas, redundancies, estimated.
+
+    A component whose redundancy falls below ``MIN_REDUNDANCY`` after it was estimated (one the data no
+    longer check, e.g. a camera translation sigma at its floor beside the robot's) keeps its value and is
+    added to ``frozen`` (a set, updated): reset to the stated value it would flip in and out of the
+    estimate every iteration, and X and Y would never settle (the bundle's rule, ``variance.py``).
+    """
+    from handeye_cli.core.solve.variance import MAX_NEWTON_POWER, MIN_REDUNDANCY, NEWTON_RANGE
+
+    frozen = set() if frozen is None else frozen
+    terms = component_terms(lin, Q, theta, Pw, w, N_inv)
+    new, redundancy, estimated = dict(theta), {}, {}
+    for g, (omega, rows, r) in terms.items():
+        redundancy[g] = r
+        if g in frozen or r < MIN_REDUNDANCY:
+            if g not in frozen and theta[g] != given[g]:
+                frozen.add(g)  # estimated before: keep it
+            new[g], estimated[g] = (theta[g] if g in frozen else given[g]), False
+            continue
+        ratio = omega / r
+        power = (
+            min(0.5 * (1.0 + rows / r), MAX_NEWTON_POWER) if 1 / NEWTON_RANGE < ratio < NEWTON_RANGE else 1.0
+        )
+        new[g], estimated[g] = max(theta[g] * ratio ** (0.5 * power), floors[g]), True
+    return new, redundancy, estimated

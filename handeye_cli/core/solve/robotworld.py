@@ -16,6 +16,8 @@ the chain.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from handeye_cli.core import se3
@@ -24,7 +26,9 @@ from handeye_cli.core.names import Configuration
 from handeye_cli.errors import UnsolvableError
 
 
-def _camera_left_form(base_T_flange, cam_T_target, configuration) -> tuple[np.ndarray, np.ndarray]:
+def _camera_left_form(
+    base_T_flange: np.ndarray, cam_T_target: np.ndarray, configuration: Configuration
+) -> tuple[np.ndarray, np.ndarray]:
     A, B = robot_world_form(base_T_flange, cam_T_target, configuration)
     return se3.invert_T(B), se3.invert_T(A)
 
@@ -42,7 +46,7 @@ def _normalise(R: np.ndarray, name: str) -> np.ndarray:
 
 def shah(
     base_T_flange: np.ndarray, cam_T_target: np.ndarray, configuration: Configuration
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Shah (2013): rotations from the top singular pair of ``sum R_B' kron R_A'``, then translations.
 
     ``R_A' R_X' = R_Y' R_B'`` gives ``vec R_Y' = (R_B' kron R_A') vec R_X'``;
@@ -92,7 +96,7 @@ def shah(
 
 def li(
     base_T_flange: np.ndarray, cam_T_target: np.ndarray, configuration: Configuration
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Li, Wang and Wu (2010): rotations and translations from one 12N x 24 least squares.
 
     Row-major ``vec``: ``(R_A' kron I3) vec R_X' - (I3 kron R_B'^T) vec R_Y'

@@ -21,6 +21,8 @@ final projection, after which ``t`` is re-solved with ``R`` fixed.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from handeye_cli.core import se3
@@ -85,7 +87,7 @@ def solve_sylvester(
     pairs: str = "all",
     max_outer: int = 30,
     mu0: float = 10.0,
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Minimise the Sylvester residual on SE(3) by an augmented Lagrangian and CG (section 7).
 
     Parameters

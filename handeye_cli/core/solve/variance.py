@@ -27,8 +27,10 @@ cost, and :func:`mad_sigma` gives the data's own scale of whitened residuals.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -68,16 +70,16 @@ class ComponentEstimate:
         Whether every sigma settled to ``VCE_RTOL``.
     """
 
-    sigmas: dict
-    given: dict
-    redundancy: dict
-    estimated: dict
+    sigmas: dict[str, float]
+    given: dict[str, float]
+    redundancy: dict[str, float]
+    estimated: dict[str, bool]
     iterations: int
     converged: bool
 
 
 def group_redundancy(
-    J, cov: np.ndarray, groups: Mapping[str, np.ndarray], row_weights: np.ndarray | None = None
+    J: Any, cov: Any, groups: Mapping[str, np.ndarray], row_weights: np.ndarray | None = None
 ) -> dict[str, float]:
     """``r_g = n_g - trace(J_g inv(J^T J) J_g^T)`` per group of rows.
 
@@ -117,17 +119,17 @@ def _row_count(rows: np.ndarray, row_weights: np.ndarray | None) -> float:
 
 
 def estimate_components(
-    solve_once: Callable[[dict], tuple[np.ndarray, object, np.ndarray, object]],
+    solve_once: Callable[[dict[str, float]], tuple[np.ndarray, Any, Any, Any]],
     groups: Mapping[str, np.ndarray],
     given: Mapping[str, float],
     *,
     fixed: Sequence[str] = (),
     floors: Mapping[str, float] | None = None,
-    settled: Callable[[object, object], bool] | None = None,
-    row_weights: Callable[[object], np.ndarray] | None = None,
+    settled: Callable[[Any, Any], bool] | None = None,
+    row_weights: Callable[[Any], np.ndarray] | None = None,
     max_iterations: int = VCE_MAX_ITERATIONS,
     rtol: float = VCE_RTOL,
-) -> tuple[ComponentEstimate, object]:
+) -> tuple[ComponentEstimate, Any]:
     """Iterate solve and ``sigma_g^2 <- sigma_g^2 Omega_g / r_g`` until the sigmas settle.
 
     Parameters
@@ -221,16 +223,15 @@ def estimate_components(
     )
 
 
-def single_thread_blas():
+def single_thread_blas() -> contextlib.AbstractContextManager[Any]:
     """A context holding BLAS to one thread (threadpoolctl, when installed): the refinements' small dense
     products and inverses run slower on several threads than on one, and the machine is shared."""
-    import contextlib
-
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # pragma: no cover - threadpoolctl comes with scikit-learn, not with scipy
         return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
+    limits: contextlib.AbstractContextManager[Any] = threadpool_limits(limits=1, user_api="blas")
+    return limits
 
 
 def median(a: np.ndarray) -> float:
@@ -254,15 +255,15 @@ def rho(z: np.ndarray, loss: str) -> np.ndarray:
     if loss == "soft_l1":
         return 2.0 * (np.sqrt(1.0 + z) - 1.0)
     if loss == "huber":
-        return np.where(z <= 1.0, z, 2.0 * np.sqrt(z) - 1.0)
-    return np.log1p(z)
+        return np.asarray(np.where(z <= 1.0, z, 2.0 * np.sqrt(z) - 1.0), dtype=float)
+    return np.asarray(np.log1p(z), dtype=float)
 
 
 def robust_residual(r: np.ndarray, loss: str, f_scale: float) -> np.ndarray:
     """``f sign(r) sqrt(rho((r / f)^2))``: residuals whose half sum of squares is the robust cost."""
     if loss == "linear":
         return r
-    return f_scale * np.sign(r) * np.sqrt(rho((r / f_scale) ** 2, loss))
+    return np.asarray(f_scale * np.sign(r) * np.sqrt(rho((r / f_scale) ** 2, loss)), dtype=float)
 
 
 def robust_cost(r: np.ndarray, loss: str, f_scale: float) -> float:

@@ -18,6 +18,7 @@ space.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -133,7 +134,8 @@ def unobservable_direction(base_T_flange: np.ndarray, configuration: Configurati
     if Configuration(configuration) is Configuration.eye_to_hand:
         return np.array([0.0, 0.0, 1.0])
     u = np.asarray(base_T_flange, dtype=float)[:, 2, :3].mean(axis=0)  # rows R_P^T e_z
-    return u / np.linalg.norm(u)
+    result: np.ndarray = u / np.linalg.norm(u)
+    return result
 
 
 def check_vertical_axis(spread: AxisSpread) -> None:
@@ -284,10 +286,10 @@ def solve_vertical(
     configuration: Configuration,
     constraint: VerticalConstraint | None,
     *,
-    pairs: str = "all",
+    pairs: str | np.ndarray = "all",
     spread: AxisSpread | None = None,
     rank_rtol: float = RANK_RTOL,
-) -> tuple[np.ndarray, np.ndarray, dict]:
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Full 3D hand-eye solution for a 4-DOF robot (docs/four-dof.md#solve-with-the-direction-removed).
 
     1. Kronecker system with the unobservable direction ``u`` of ``t_X``
@@ -308,8 +310,8 @@ def solve_vertical(
         ``eye_in_hand`` or ``eye_to_hand``.
     constraint : VerticalConstraint or None
         The known height (and ``target_flat``).
-    pairs : {"all", "consecutive", "star"}
-        Motion pairs.
+    pairs : {"all", "consecutive", "star"} or ndarray, shape (M, 2)
+        Motion pairs, or the (i, j) rows chosen by the caller.
     spread : AxisSpread, optional
         From :func:`handeye_cli.core.motions.rotation_axis_spread`, if already computed.
     rank_rtol : float

@@ -72,7 +72,7 @@ def open_recording(
     base_frame: str | None = None,
     flange_frame: str | None = None,
     pose_topic: str | None = None,
-    static_tf: dict | None = None,
+    static_tf: dict | list | None = None,
     pose_format: str | dict | None = None,
     layout: str | None = None,
     length_unit: str | None = None,

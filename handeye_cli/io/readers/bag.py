@@ -29,6 +29,7 @@ import shutil
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from handeye_cli.errors import InputError
 from handeye_cli.io.readers.bag_fields import (  # noqa: F401  (the schema sets are bag.py's names)
@@ -54,6 +55,11 @@ from handeye_cli.io.readers.base import Recording
 from handeye_cli.io.readers.cameras import camera_from_message, field
 from handeye_cli.io.readers.frames import ImageFrame, format_stamp
 from handeye_cli.io.readers.tf import TfBuilder
+
+if TYPE_CHECKING:
+    from mcap.reader import McapReader
+    from mcap.summary import Summary
+    from rosbags.typesys.store import Typestore
 
 #: Frames held per image topic to restore stamp order (a driver's reordering spans a few frames).
 REORDER_WINDOW = 16
@@ -91,7 +97,7 @@ class McapRecording(_Decoders, Recording):
         base_frame: str | None = None,
         flange_frame: str | None = None,
         pose_topic: str | None = None,
-        static_tf: dict | None = None,
+        static_tf: dict | list | None = None,
     ) -> None:
         super().__init__(
             source,
@@ -105,11 +111,11 @@ class McapRecording(_Decoders, Recording):
         self._files = [self._plain(path) for path in files]
         self._topics: dict[str, _Topic] = {}
         self._schemas: dict[str, object] = {}  # topic -> mcap Schema record
-        self._summaries: dict[Path, object] = {}  # file -> its mcap Summary, when it has a chunk index
+        self._summaries: dict[Path, Summary] = {}  # file -> its mcap Summary, when it has a chunk index
         for path in self._files:
             self._scan(path)
         self._decoders: dict[str, Callable[[bytes], object]] = {}
-        self._typestore = None  # rosbags' ROS 2 Humble types, built on first need
+        self._typestore: Typestore | None = None  # rosbags' ROS 2 Humble types, built on first need
         self._make_decoders()
         self._image_topics = self._choose_image_topics(image_topics)
         self._load_cameras()
@@ -142,7 +148,7 @@ class McapRecording(_Decoders, Recording):
         return target
 
     @contextlib.contextmanager
-    def _reader(self, path: Path) -> Iterator[object]:
+    def _reader(self, path: Path) -> Iterator[McapReader]:
         from mcap.reader import make_reader
 
         try:
@@ -232,10 +238,11 @@ class McapRecording(_Decoders, Recording):
                         raise self._corrupt(path, err) from err
                     yield message.log_time, message.data
 
-    def _indexed(self, path: Path, summary: object, topics: frozenset[str]) -> Iterator[tuple[int, bytes]]:
+    def _indexed(self, path: Path, summary: Summary, topics: frozenset[str]) -> Iterator[tuple[int, bytes]]:
         from handeye_cli.io.readers.mcap_index import DamagedChunk, indexed_messages
 
-        ids = frozenset(cid for cid, ch in summary.channels.items() if ch.topic in topics)  # type: ignore[attr-defined]
+        damage: tuple[type[BaseException], ...] = (DamagedChunk, *self._damage)
+        ids = frozenset(cid for cid, ch in summary.channels.items() if ch.topic in topics)
         if not ids:
             return
         try:
@@ -243,13 +250,13 @@ class McapRecording(_Decoders, Recording):
         except OSError as err:
             raise InputError(f"{path}: cannot read ({err.strerror or err})") from err
         with handle:
-            messages = indexed_messages(handle, summary.chunk_indexes, ids)  # type: ignore[attr-defined]
+            messages = indexed_messages(handle, summary.chunk_indexes, ids)
             while True:
                 try:
                     log_time, data = next(messages)
                 except StopIteration:
                     break
-                except (DamagedChunk, *self._damage) as err:
+                except damage as err:
                     raise self._corrupt(path, err) from err
                 yield log_time, data
 

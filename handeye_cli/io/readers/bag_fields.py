@@ -14,9 +14,13 @@ import json
 import struct
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from handeye_cli.errors import InputError
 from handeye_cli.io.readers.cameras import field
+
+if TYPE_CHECKING:
+    from rosbags.typesys.store import Typestore
 
 #: Schema name -> kind of image: raw pixel rows, or a compressed file.
 IMAGE_SCHEMAS = {
@@ -70,7 +74,7 @@ def _xyzw(q: object) -> list[float]:
     return [*_xyz(q), float(field(q, "w"))]
 
 
-def _payload(value: object) -> bytes | object:
+def _payload(value: object) -> Any:
     # JSON carries Foxglove bytes fields in base64; CDR and protobuf decoders give bytes or arrays
     return base64.b64decode(value) if isinstance(value, str) else value
 
@@ -133,6 +137,7 @@ class _Decoders:
     _topics: dict[str, _Topic]
     _schemas: dict[str, object]
     _decoders: dict[str, Callable[[bytes], object]]
+    _typestore: Typestore | None
     source: str
     warnings: list[str]
 

@@ -42,7 +42,7 @@ class Recording(abc.ABC):
         base_frame: str | None,
         flange_frame: str | None,
         pose_topic: str | None,
-        static_tf: dict | None,
+        static_tf: dict | list | None,
     ) -> None:
         self.source = source
         self.cameras: dict[str, CameraModel] = {}
@@ -199,9 +199,9 @@ class Recording(abc.ABC):
                 raise InputError(
                     f"{self.source}: no robot poses (no pose topic and no tf; present: {self._present()})"
                 )
-            base, flange = self._frames()
-            stamps = self.tf().common_stamps(base, flange)
-            return stamps, self.tf().lookup(base, flange, stamps)
+            parent, flange = self._frames()
+            stamps = self.tf().common_stamps(parent, flange)
+            return stamps, self.tf().lookup(parent, flange, stamps)
         rows = sorted(self._pose_messages(topic), key=lambda row: row[0])
         if not rows:
             raise InputError(f"{self.source}: no messages on topic '{topic}' (present: {self._present()})")

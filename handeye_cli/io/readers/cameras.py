@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -35,8 +36,10 @@ DISTORTION_MODELS = {
 }
 
 
-def field(message: object, *names: str) -> object:
-    """The first of ``names`` present in a decoded message (a JSON dict, or a ROS / protobuf object)."""
+def field(message: object, *names: str) -> Any:
+    """The first of ``names`` present in a decoded message (a JSON dict, or a ROS / protobuf object).
+
+    Any: a decoded message's fields are whatever its schema says (checked where they are used)."""
     for name in names:
         if isinstance(message, dict):
             if name in message:

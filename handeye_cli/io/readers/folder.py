@@ -139,7 +139,7 @@ class FolderRecording(Recording):
         pose_format: str | dict | None = None,
         base_frame: str | None = None,
         flange_frame: str | None = None,
-        static_tf: dict | None = None,
+        static_tf: dict | list | None = None,
         layout: str | None = None,
         length_unit: str | None = None,
         robot_poses: str | None = None,
@@ -205,10 +205,12 @@ class FolderRecording(Recording):
         self._pose_sources = {int(s): poses[n][1] for s, n in zip(stamps, numbers, strict=True)}
         self.timing_known = False
         for camera_id, files in images.items():
-            numbered = [(self._number_of(path), path) for path in files]
-            for n, path in numbered:
-                if n is None:
+            numbered: list[tuple[int, Path]] = []
+            for path in files:
+                number = self._number_of(path)
+                if number is None:
                     raise InputError(f"{path}: no number in the name to pair the image with a robot pose")
+                numbered.append((number, path))
             seen = {n for n, _ in numbered}
             if len(seen) != len(files):
                 raise InputError(f"{self._root}: two {camera_id} images carry the same number")

@@ -137,7 +137,7 @@ class ImageFrame:
             raise self._error(
                 f"step {self.step} bytes is less than a {self.encoding} row of {row_bytes} bytes"
             )
-        buffer = np.frombuffer(memoryview(self.data).cast("B"), dtype=np.uint8)
+        buffer = np.frombuffer(memoryview(self.data).cast("B"), dtype=np.uint8)  # type: ignore[arg-type]  # numpy stubs: ndarray lacks __buffer__
         # the last row need not carry its padding
         needed = self.step * (height - 1) + row_bytes
         if buffer.size < needed:
@@ -159,7 +159,7 @@ class ImageFrame:
         import cv2
 
         fmt = self.encoding.lower()
-        payload = bytes(memoryview(self.data).cast("B"))
+        payload = bytes(memoryview(self.data).cast("B"))  # type: ignore[arg-type]  # numpy stubs: ndarray lacks __buffer__
         if "compresseddepth" in fmt:
             payload = payload[COMPRESSED_DEPTH_HEADER:]
             if not payload.startswith(_PNG_MAGIC):

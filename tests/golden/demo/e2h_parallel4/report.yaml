@@ -7,220 +7,220 @@ metrics:
   dof: 4
   solver: kronecker+refine
   n_poses: 15
-  loop_rot_rms_deg: 0.021179561443877618
-  loop_rot_max_deg: 0.0395331585588177
-  loop_trans_rms_mm: 0.2959680049853124
-  loop_trans_max_mm: 0.41898148881963176
-  reproj_rms_px: 0.23797940725771838
-  reproj_max_px: 0.5366978476698399
+  loop_rot_rms_deg: 0.021179561727830504
+  loop_rot_max_deg: 0.039533165954074904
+  loop_trans_rms_mm: 0.2959680229377598
+  loop_trans_max_mm: 0.41897794274864936
+  reproj_rms_px: 0.23797981656978548
+  reproj_max_px: 0.5367025462269606
   reproj_rms_px_by_camera:
-    cam0: 0.3148330716361751
-    cam1: 0.11894760847365127
+    cam0: 0.31483359580751585
+    cam1: 0.11894785891342155
   n_corners: 1260
   repeat_positioning:
     point: board centre (mean of the board points)
     point_in_target_m: [0.09999999999999998, 0.08749999999999998, 0.0]
     frame: flange
-    rms_mm: 0.2883302356582737
-    max_mm: 0.37520996156740793
-  raw_orthogonality: 0.00177357377953404
+    rms_mm: 0.2883302160205938
+    max_mm: 0.3752063678550434
+  raw_orthogonality: 0.0017735733934075143
   error_vs_truth:
     source: ground truth
     base_T_cam:
-      rot_deg: 0.021090244016779152
-      trans_mm: 0.31092950668131125
-      rot_tilt_deg: 0.0020601311538206903
-      rot_yaw_deg: -0.020989384277864325
-      trans_horizontal_mm: 0.3058239490916311
-      trans_vertical_mm: 0.05611479561651311
+      rot_deg: 0.02109400473954123
+      trans_mm: 0.31094105389823007
+      rot_tilt_deg: 0.002060131526834992
+      rot_yaw_deg: -0.0209931630320845
+      trans_horizontal_mm: 0.3058559449398113
+      trans_vertical_mm: 0.0560042850531739
     flange_T_target:
-      rot_deg: 0.022608738723840394
-      trans_mm: 0.10893654289581081
-      rot_tilt_deg: 0.001513217960305979
-      rot_yaw_deg: 0.022558041539938685
-      trans_horizontal_mm: 0.1089365416435183
-      trans_vertical_mm: -1.6517894274592493e-05
+      rot_deg: 0.022612501165549317
+      trans_mm: 0.1089369448078171
+      rot_tilt_deg: 0.0015132131080398251
+      rot_yaw_deg: 0.022561812761409485
+      trans_horizontal_mm: 0.10893690484103698
+      trans_vertical_mm: 9.331514476407232e-05
 per_pose:
 - index: 0
   source:
     topic: /cam0/image/compressed
     stamp_ns: 299127130
-  rot_deg: 0.028666213170275817
-  trans_mm: 0.351941665466654
-  reproj_rms_px: 0.36946987096055617
-  repeat_mm: 0.35865056881950025
-  held_out_rot_deg: 0.03081845154961491
-  held_out_trans_mm: 0.42764324960941247
-  held_out_reproj_rms_px: 0.4511937123074861
-  held_out_z: 1.3557931044333122
+  rot_deg: 0.028666201311734828
+  trans_mm: 0.35194527276208776
+  reproj_rms_px: 0.36947379309511674
+  repeat_mm: 0.35865351017999497
+  held_out_rot_deg: 0.030818451410926973
+  held_out_trans_mm: 0.4276432447297296
+  held_out_reproj_rms_px: 0.45119370639555867
+  held_out_z: 1.3557932152102832
 - index: 1
   source:
     topic: /cam0/image/compressed
     stamp_ns: 1897660396
-  rot_deg: 0.01564002953185964
-  trans_mm: 0.15814575018396798
-  reproj_rms_px: 0.10601382924440546
-  repeat_mm: 0.14962569698778422
-  held_out_rot_deg: 0.017008858560278502
-  held_out_trans_mm: 0.17254499876372525
-  held_out_reproj_rms_px: 0.11336690865836252
-  held_out_z: -0.07853488398167728
+  rot_deg: 0.01564001760320517
+  trans_mm: 0.15814484112371852
+  reproj_rms_px: 0.10601462215624402
+  repeat_mm: 0.14962542290630118
+  held_out_rot_deg: 0.01700885840086129
+  held_out_trans_mm: 0.1725450013131911
+  held_out_reproj_rms_px: 0.11336690790485654
+  held_out_z: -0.07853490093581326
 - index: 2
   source:
     topic: /cam0/image/compressed
     stamp_ns: 3503478736
-  rot_deg: 0.016062687566239436
-  trans_mm: 0.30121324983189646
-  reproj_rms_px: 0.30578344697952464
-  repeat_mm: 0.32327788148782965
-  held_out_rot_deg: 0.017852830756794672
-  held_out_trans_mm: 0.3334800365614278
-  held_out_reproj_rms_px: 0.3456038555123677
+  rot_deg: 0.01606269877632923
+  trans_mm: 0.30121413044349
+  reproj_rms_px: 0.30578256873134796
+  repeat_mm: 0.32327865000949224
+  held_out_rot_deg: 0.017852830738654575
+  held_out_trans_mm: 0.3334800412426513
+  held_out_reproj_rms_px: 0.3456038558843685
   held_out_z: 0.0
 - index: 3
   source:
     topic: /cam0/image/compressed
     stamp_ns: 5099008179
-  rot_deg: 0.004547521252605169
-  trans_mm: 0.27275576220777026
-  reproj_rms_px: 0.2865531920755282
-  repeat_mm: 0.27561683021160416
-  held_out_rot_deg: 0.004974960613502376
-  held_out_trans_mm: 0.3036533172031537
-  held_out_reproj_rms_px: 0.3166181600377566
-  held_out_z: -0.5098969578634079
+  rot_deg: 0.004547518427176804
+  trans_mm: 0.2727542400379015
+  reproj_rms_px: 0.2865518852200916
+  repeat_mm: 0.2756152305088006
+  held_out_rot_deg: 0.00497496675504829
+  held_out_trans_mm: 0.303653325393758
+  held_out_reproj_rms_px: 0.3166181637182202
+  held_out_z: -0.5098969888852711
 - index: 4
   source:
     topic: /cam0/image/compressed
     stamp_ns: 6700657939
-  rot_deg: 0.0395331585588177
-  trans_mm: 0.3010112583716197
-  reproj_rms_px: 0.236985093396964
-  repeat_mm: 0.2713390213647624
-  held_out_rot_deg: 0.0423505555582394
-  held_out_trans_mm: 0.3633121158209798
-  held_out_reproj_rms_px: 0.305429049615531
-  held_out_z: 1.5492930373698162
+  rot_deg: 0.039533165954074904
+  trans_mm: 0.3010026043951635
+  reproj_rms_px: 0.23697356178206005
+  repeat_mm: 0.2713309055293018
+  held_out_rot_deg: 0.04235055505083129
+  held_out_trans_mm: 0.36331211854161816
+  held_out_reproj_rms_px: 0.30542905319134017
+  held_out_z: 1.5492930671671825
 - index: 5
   source:
     topic: /cam0/image/compressed
     stamp_ns: 8299482855
-  rot_deg: 0.008439691144984147
-  trans_mm: 0.20566373769089683
-  reproj_rms_px: 0.2254976727253645
-  repeat_mm: 0.21287735040194689
-  held_out_rot_deg: 0.009893441316318962
-  held_out_trans_mm: 0.23502813794943647
-  held_out_reproj_rms_px: 0.25941968356112705
-  held_out_z: -0.9518908165175455
+  rot_deg: 0.008439690655437843
+  trans_mm: 0.2056621775747446
+  reproj_rms_px: 0.2254951995439755
+  repeat_mm: 0.21287574904847473
+  held_out_rot_deg: 0.009893440731237622
+  held_out_trans_mm: 0.23502813824668983
+  held_out_reproj_rms_px: 0.2594196832476467
+  held_out_z: -0.951890944745449
 - index: 6
   source:
     topic: /cam0/image/compressed
     stamp_ns: 9903166946
-  rot_deg: 0.014055872237143227
-  trans_mm: 0.3132701602566844
-  reproj_rms_px: 0.24379631214002945
-  repeat_mm: 0.293020263930237
-  held_out_rot_deg: 0.015359685362994618
-  held_out_trans_mm: 0.4542045576756899
-  held_out_reproj_rms_px: 0.398832777708126
-  held_out_z: 1.6151314016324136
+  rot_deg: 0.014055866754393864
+  trans_mm: 0.3132702750779169
+  reproj_rms_px: 0.24380373185850882
+  repeat_mm: 0.2930198501341089
+  held_out_rot_deg: 0.015359685058933419
+  held_out_trans_mm: 0.45420456273465554
+  held_out_reproj_rms_px: 0.39883277963074476
+  held_out_z: 1.6151316671915201
 - index: 7
   source:
     topic: /cam0/image/compressed
     stamp_ns: 11502640722
-  rot_deg: 0.009245845416147569
-  trans_mm: 0.10526499848899078
-  reproj_rms_px: 0.10094759925387804
-  repeat_mm: 0.09027104899705826
-  held_out_rot_deg: 0.009914855277806197
-  held_out_trans_mm: 0.1217960133990257
-  held_out_reproj_rms_px: 0.1167592241178128
-  held_out_z: -0.9478194817974084
+  rot_deg: 0.00924584019598745
+  trans_mm: 0.10525868175789473
+  reproj_rms_px: 0.10094079806800393
+  repeat_mm: 0.09026380017446958
+  held_out_rot_deg: 0.009914855247852716
+  held_out_trans_mm: 0.12179601444337
+  held_out_reproj_rms_px: 0.116759224068264
+  held_out_z: -0.9478195210699383
 - index: 8
   source:
     topic: /cam0/image/compressed
     stamp_ns: 13101266705
-  rot_deg: 0.023863052482988385
-  trans_mm: 0.38203843198057513
-  reproj_rms_px: 0.1824523557829992
-  repeat_mm: 0.35975861553537225
-  held_out_rot_deg: 0.025566797156836168
-  held_out_trans_mm: 0.41671941943461327
-  held_out_reproj_rms_px: 0.20101754793860038
-  held_out_z: 1.2409508981281945
+  rot_deg: 0.023863050096038316
+  trans_mm: 0.38203564144126473
+  reproj_rms_px: 0.18244951815167965
+  repeat_mm: 0.3597554824057085
+  held_out_rot_deg: 0.02556680108537936
+  held_out_trans_mm: 0.41671943480131673
+  held_out_reproj_rms_px: 0.20101754839898797
+  held_out_z: 1.2409512640010674
 - index: 9
   source:
     topic: /cam0/image/compressed
     stamp_ns: 14695592980
-  rot_deg: 0.02561878219932211
-  trans_mm: 0.41898148881963176
-  reproj_rms_px: 0.1607350077708628
-  repeat_mm: 0.37520996156740793
-  held_out_rot_deg: 0.02744093332090533
-  held_out_trans_mm: 0.4596360086209786
-  held_out_reproj_rms_px: 0.18295829454247042
-  held_out_z: 1.8064444527510584
+  rot_deg: 0.02561877543362014
+  trans_mm: 0.41897794274864936
+  reproj_rms_px: 0.16073130840050148
+  repeat_mm: 0.3752063678550434
+  held_out_rot_deg: 0.027440933353336985
+  held_out_trans_mm: 0.4596360057151382
+  held_out_reproj_rms_px: 0.18295829756642012
+  held_out_z: 1.8064446711523277
 - index: 10
   source:
     topic: /cam0/image/compressed
     stamp_ns: 16300104058
-  rot_deg: 0.01103504710555058
-  trans_mm: 0.2919788637027009
-  reproj_rms_px: 0.3227621068694784
-  repeat_mm: 0.31649454617795514
-  held_out_rot_deg: 0.01183959254191626
-  held_out_trans_mm: 0.3568879425511775
-  held_out_reproj_rms_px: 0.3883161927257216
-  held_out_z: 0.3455714178718743
+  rot_deg: 0.011035054901019116
+  trans_mm: 0.2919869430034351
+  reproj_rms_px: 0.3227696928719452
+  repeat_mm: 0.316502538707888
+  held_out_rot_deg: 0.011839593506797563
+  held_out_trans_mm: 0.35688792350776927
+  held_out_reproj_rms_px: 0.3883161952333079
+  held_out_z: 0.3455711148791042
 - index: 11
   source:
     topic: /cam0/image/compressed
     stamp_ns: 17901367372
-  rot_deg: 0.014851416149954284
-  trans_mm: 0.2802955186157705
-  reproj_rms_px: 0.10654365474308788
-  repeat_mm: 0.2874781675332401
-  held_out_rot_deg: 0.016366681859819324
-  held_out_trans_mm: 0.3136702413238136
-  held_out_reproj_rms_px: 0.12347084029497805
-  held_out_z: -0.14159459449381118
+  rot_deg: 0.014851421412524726
+  trans_mm: 0.2802969316885136
+  reproj_rms_px: 0.10654532392298874
+  repeat_mm: 0.2874797617513009
+  held_out_rot_deg: 0.016366681669162685
+  held_out_trans_mm: 0.31367023655847537
+  held_out_reproj_rms_px: 0.12347083830803447
+  held_out_z: -0.14159461830897346
 - index: 12
   source:
     topic: /cam0/image/compressed
     stamp_ns: 19502007923
-  rot_deg: 0.024803179331099157
-  trans_mm: 0.34685090971944216
-  reproj_rms_px: 0.09692611009063529
-  repeat_mm: 0.29915455588293755
-  held_out_rot_deg: 0.02660581348479925
-  held_out_trans_mm: 0.37685828165220014
-  held_out_reproj_rms_px: 0.10776991212768594
+  rot_deg: 0.024803185747773633
+  trans_mm: 0.3468529071691052
+  reproj_rms_px: 0.09692832178290788
+  repeat_mm: 0.2991568500448203
+  held_out_rot_deg: 0.02660581308969616
+  held_out_trans_mm: 0.3768582788376801
+  held_out_reproj_rms_px: 0.10776991060859496
   held_out_z: 0.6744907594765952
 - index: 13
   source:
     topic: /cam0/image/compressed
     stamp_ns: 21098764186
-  rot_deg: 0.01875629707878728
-  trans_mm: 0.2761094666452596
-  reproj_rms_px: 0.294306731608259
-  repeat_mm: 0.29462237261620583
-  held_out_rot_deg: 0.02009976732998559
-  held_out_trans_mm: 0.32182675156047214
-  held_out_reproj_rms_px: 0.3384155218127502
-  held_out_z: 0.1978681723273329
+  rot_deg: 0.01875629411229728
+  trans_mm: 0.27611445634959747
+  reproj_rms_px: 0.29431147707447786
+  repeat_mm: 0.2946266686669568
+  held_out_rot_deg: 0.020099767393648982
+  held_out_trans_mm: 0.32182675211980044
+  held_out_reproj_rms_px: 0.33841552192667773
+  held_out_z: 0.19786818697481331
 - index: 14
   source:
     topic: /cam0/image/compressed
     stamp_ns: 22703644023
-  rot_deg: 0.03051724858310831
-  trans_mm: 0.27563638479968405
-  reproj_rms_px: 0.2808005659964609
-  repeat_mm: 0.2706568606758635
-  held_out_rot_deg: 0.03271459035739203
-  held_out_trans_mm: 0.3208857550737825
-  held_out_reproj_rms_px: 0.3287131920454567
-  held_out_z: 1.0446215962680658
+  rot_deg: 0.030517256748878712
+  trans_mm: 0.27563778055124677
+  reproj_rms_px: 0.2807991914430115
+  repeat_mm: 0.27065666776581077
+  held_out_rot_deg: 0.032714590064231115
+  held_out_trans_mm: 0.32088575422483534
+  held_out_reproj_rms_px: 0.32871319206629307
+  held_out_z: 1.0446216190489024
 cross_validation:
   method: leave-one-out
   requested: auto
@@ -231,77 +231,77 @@ cross_validation:
     method: linearised
     reason: one Gauss-Newton step of the refinement from the full solution, robot corrections eliminated
       (--refit exact re-solves)
-  held_out_rot_rms_deg: 0.022810890084309792
-  held_out_trans_rms_mm: 0.34483574975694414
+  held_out_rot_rms_deg: 0.0228108903234069
+  held_out_trans_rms_mm: 0.34483575004856576
   fold_deviation:
     transform: base_T_cam
-    rot_rms_deg: 0.007911907743692645
-    rot_max_deg: 0.01834234942653175
-    trans_rms_mm: 0.07787663889905821
-    trans_max_mm: 0.15653924216310336
+    rot_rms_deg: 0.00791191420569735
+    rot_max_deg: 0.01833856878811917
+    trans_rms_mm: 0.07787710496180135
+    trans_max_mm: 0.1565068089797706
   outlier_z: 3.0
   flagged: []
   folds:
   - fold: 0
     held_out: [0]
-    train_rot_rms_deg: 0.020428113151461105
-    train_trans_rms_mm: 0.2879833497519058
+    train_rot_rms_deg: 0.020428113451526782
+    train_trans_rms_mm: 0.2879833501933262
   - fold: 1
     held_out: [1]
-    train_rot_rms_deg: 0.02148796462310769
-    train_trans_rms_mm: 0.30336474466814534
+    train_rot_rms_deg: 0.021487964884888154
+    train_trans_rms_mm: 0.3033647449040869
   - fold: 2
     held_out: [2]
-    train_rot_rms_deg: 0.02145528858628827
-    train_trans_rms_mm: 0.2943723728376362
+    train_rot_rms_deg: 0.021455288836740367
+    train_trans_rms_mm: 0.29437237295760005
   - fold: 3
     held_out: [3]
-    train_rot_rms_deg: 0.02188557685543791
-    train_trans_rms_mm: 0.29676393320817046
+    train_rot_rms_deg: 0.021885577011968717
+    train_trans_rms_mm: 0.2967639335718973
   - fold: 4
     held_out: [4]
-    train_rot_rms_deg: 0.01899949255274209
-    train_trans_rms_mm: 0.29287990485880944
+    train_rot_rms_deg: 0.018999492924707165
+    train_trans_rms_mm: 0.29287990552984167
   - fold: 5
     held_out: [5]
-    train_rot_rms_deg: 0.02178236956268305
-    train_trans_rms_mm: 0.30032527085737337
+    train_rot_rms_deg: 0.021782369821214193
+    train_trans_rms_mm: 0.30032527127096903
   - fold: 6
     held_out: [6]
-    train_rot_rms_deg: 0.021571967435978577
-    train_trans_rms_mm: 0.29043819371433005
+    train_rot_rms_deg: 0.021571967704082193
+    train_trans_rms_mm: 0.29043819443932567
   - fold: 7
     held_out: [7]
-    train_rot_rms_deg: 0.021773063481260176
-    train_trans_rms_mm: 0.30478436273016496
+    train_rot_rms_deg: 0.021773063731829457
+    train_trans_rms_mm: 0.3047843631757219
   - fold: 8
     held_out: [8]
-    train_rot_rms_deg: 0.020904836746543008
-    train_trans_rms_mm: 0.2871347955453182
+    train_rot_rms_deg: 0.02090483664973497
+    train_trans_rms_mm: 0.2871347940440333
   - fold: 9
     held_out: [9]
-    train_rot_rms_deg: 0.02074533094682881
-    train_trans_rms_mm: 0.2828982510851585
+    train_rot_rms_deg: 0.02074533119691686
+    train_trans_rms_mm: 0.2828982514586061
   - fold: 10
     held_out: [10]
-    train_rot_rms_deg: 0.021709403323175336
-    train_trans_rms_mm: 0.29403533453181335
+    train_rot_rms_deg: 0.02170940353863595
+    train_trans_rms_mm: 0.29403533626801265
   - fold: 11
     held_out: [11]
-    train_rot_rms_deg: 0.021522813884446088
-    train_trans_rms_mm: 0.29566733305279763
+    train_rot_rms_deg: 0.02152281415844258
+    train_trans_rms_mm: 0.29566733370915416
   - fold: 12
     held_out: [12]
-    train_rot_rms_deg: 0.020820759096566412
-    train_trans_rms_mm: 0.29075675565275894
+    train_rot_rms_deg: 0.020820759394399597
+    train_trans_rms_mm: 0.2907567565607738
   - fold: 13
     held_out: [13]
-    train_rot_rms_deg: 0.02129920171284895
-    train_trans_rms_mm: 0.296132012832239
+    train_rot_rms_deg: 0.02129920195504091
+    train_trans_rms_mm: 0.29613201317333626
   - fold: 14
     held_out: [14]
-    train_rot_rms_deg: 0.020231323026784685
-    train_trans_rms_mm: 0.29539795412179903
+    train_rot_rms_deg: 0.020231323324999967
+    train_trans_rms_mm: 0.2953979546926318
 convergence:
   order: the first n poses of a random order (seed 0); loop residuals over all 15 poses
   resolved_with:
@@ -313,234 +313,234 @@ convergence:
       (--refit exact re-solves)
   rows:
   - n_poses: 3
-    loop_rot_rms_deg: 0.023609511724219986
-    loop_trans_rms_mm: 0.593111622313052
+    loop_rot_rms_deg: 0.023609511923289448
+    loop_trans_rms_mm: 0.5931116671225253
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.21380428260752507
-        trans_mm: 2.33081193862161
-        rot_tilt_deg: 0.0041998141089527605
-        rot_yaw_deg: -0.21376302964552393
-        trans_horizontal_mm: 2.33012294220142
-        trans_vertical_mm: -0.0566689284142996
+        rot_deg: 0.21380429281368707
+        trans_mm: 2.3308120496821534
+        rot_tilt_deg: 0.00419981407983924
+        rot_yaw_deg: -0.2137630398542139
+        trans_horizontal_mm: 2.330123053271085
+        trans_vertical_mm: -0.05666892938957502
       flange_T_target:
-        rot_deg: 0.2234650890426107
-        trans_mm: 0.3175072498535255
-        rot_tilt_deg: 0.008414590816079218
-        rot_yaw_deg: 0.22330660709402875
-        trans_horizontal_mm: 0.31750724985352535
-        trans_vertical_mm: -1.1336313832099876e-08
+        rot_deg: 0.2234650993412836
+        trans_mm: 0.31750727401107726
+        rot_tilt_deg: 0.008414590796610708
+        rot_yaw_deg: 0.22330661740075614
+        trans_horizontal_mm: 0.31750727401107703
+        trans_vertical_mm: -1.1061027094250164e-08
   - n_poses: 4
-    loop_rot_rms_deg: 0.02359783718426825
-    loop_trans_rms_mm: 0.3485276357942396
+    loop_rot_rms_deg: 0.023597837414007748
+    loop_trans_rms_mm: 0.34852762704520174
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.062198205439123876
-        trans_mm: 0.45046051877047055
-        rot_tilt_deg: 0.003659391487236293
-        rot_yaw_deg: 0.0620904631574014
-        trans_horizontal_mm: 0.44926002963708406
-        trans_vertical_mm: -0.03286494700205367
+        rot_deg: 0.0621982064838777
+        trans_mm: 0.45046050924664965
+        rot_tilt_deg: 0.0036593914860266045
+        rot_yaw_deg: 0.0620904642040329
+        trans_horizontal_mm: 0.4492600198201421
+        trans_vertical_mm: -0.03286495066109896
       flange_T_target:
-        rot_deg: 0.052472767671085906
-        trans_mm: 0.27934612761861227
-        rot_tilt_deg: 0.00777286012626081
-        rot_yaw_deg: -0.051893872438389055
-        trans_horizontal_mm: 0.27934612761861194
-        trans_vertical_mm: -1.3160410261559008e-08
+        rot_deg: 0.052472768604877006
+        trans_mm: 0.2793461277959549
+        rot_tilt_deg: 0.007772860097205046
+        rot_yaw_deg: -0.05189387338695768
+        trans_horizontal_mm: 0.2793461277959547
+        trans_vertical_mm: -9.364689579349772e-09
   - n_poses: 5
-    loop_rot_rms_deg: 0.021933567562778287
-    loop_trans_rms_mm: 0.3643142709958999
+    loop_rot_rms_deg: 0.021933567712117144
+    loop_trans_rms_mm: 0.364314259782667
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.06869444890776669
-        trans_mm: 0.599427195066939
-        rot_tilt_deg: 0.0030953677001770534
-        rot_yaw_deg: 0.06862467494049644
-        trans_horizontal_mm: 0.5951859741075165
-        trans_vertical_mm: -0.07118018271615179
+        rot_deg: 0.06869444938526131
+        trans_mm: 0.5994271941800676
+        rot_tilt_deg: 0.0030953677886125554
+        rot_yaw_deg: 0.06862467541447542
+        trans_horizontal_mm: 0.5951859730080461
+        trans_vertical_mm: -0.07118018444099428
       flange_T_target:
-        rot_deg: 0.06586332412591601
-        trans_mm: 0.18057598431230176
-        rot_tilt_deg: 0.004927733857359442
-        rot_yaw_deg: -0.06567872491609922
-        trans_horizontal_mm: 0.18057598431230146
-        trans_vertical_mm: -1.0345536927136578e-08
+        rot_deg: 0.06586332447570369
+        trans_mm: 0.18057597540301215
+        rot_tilt_deg: 0.004927733772236356
+        rot_yaw_deg: -0.06567872527326278
+        trans_horizontal_mm: 0.18057597540301187
+        trans_vertical_mm: -9.495917940860465e-09
   - n_poses: 6
-    loop_rot_rms_deg: 0.0229672869671512
-    loop_trans_rms_mm: 0.3220973784028484
+    loop_rot_rms_deg: 0.022967287152157793
+    loop_trans_rms_mm: 0.32209737843851066
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.00957267168291954
-        trans_mm: 0.045825811737890944
-        rot_tilt_deg: 0.0018952885547545374
-        rot_yaw_deg: 0.009383172408686264
-        trans_horizontal_mm: 0.0455535952635032
-        trans_vertical_mm: -0.004987482331353377
+        rot_deg: 0.009572672555345284
+        trans_mm: 0.045825832627110666
+        rot_tilt_deg: 0.0018952885106476452
+        rot_yaw_deg: 0.00938317330763824
+        trans_horizontal_mm: 0.04555361615336896
+        trans_vertical_mm: -0.004987483465584974
       flange_T_target:
-        rot_deg: 0.005116688035120692
-        trans_mm: 0.16955887605101838
-        rot_tilt_deg: 0.005114574385184235
-        rot_yaw_deg: -0.000147055456121998
-        trans_horizontal_mm: 0.16955887605101813
-        trans_vertical_mm: -9.541652190581118e-09
+        rot_deg: 0.005116688031909718
+        trans_mm: 0.16955887576176434
+        rot_tilt_deg: 0.005114574357856162
+        rot_yaw_deg: -0.00014705629487243415
+        trans_horizontal_mm: 0.16955887576176415
+        trans_vertical_mm: -8.120511207909686e-09
   - n_poses: 7
-    loop_rot_rms_deg: 0.022170284330002666
-    loop_trans_rms_mm: 0.3173178670359907
+    loop_rot_rms_deg: 0.022170284516549257
+    loop_trans_rms_mm: 0.31731786892363034
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.002475820796552751
-        trans_mm: 0.06497234531764604
-        rot_tilt_deg: 0.0021606635866359847
-        rot_yaw_deg: -0.0012088099446032898
-        trans_horizontal_mm: 0.06331701705256154
-        trans_vertical_mm: 0.014572611558710813
+        rot_deg: 0.002475819852635222
+        trans_mm: 0.06497233895640914
+        rot_tilt_deg: 0.0021606635650716437
+        rot_yaw_deg: -0.0012088080498832549
+        trans_horizontal_mm: 0.06331701079189893
+        trans_vertical_mm: 0.014572610399138375
       flange_T_target:
-        rot_deg: 0.009701904403270865
-        trans_mm: 0.16143640550304986
-        rot_tilt_deg: 0.0050094870654809965
-        rot_yaw_deg: 0.008308549117321736
-        trans_horizontal_mm: 0.16143640550304955
-        trans_vertical_mm: -1.0134872108213955e-08
+        rot_deg: 0.009701902806322283
+        trans_mm: 0.161436405844195
+        rot_tilt_deg: 0.005009487074356273
+        rot_yaw_deg: 0.008308547247206472
+        trans_horizontal_mm: 0.16143640584419477
+        trans_vertical_mm: -8.433968801124792e-09
   - n_poses: 8
-    loop_rot_rms_deg: 0.021899003942627223
-    loop_trans_rms_mm: 0.31547653272533094
+    loop_rot_rms_deg: 0.021899004148245412
+    loop_trans_rms_mm: 0.31547653375671336
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.007918603475732481
-        trans_mm: 0.20453365772894735
-        rot_tilt_deg: 0.004641843739876548
-        rot_yaw_deg: -0.006415416410708944
-        trans_horizontal_mm: 0.20080306183711102
-        trans_vertical_mm: 0.038886340800126096
+        rot_deg: 0.007918602016967305
+        trans_mm: 0.20453364187381975
+        rot_tilt_deg: 0.0046418437480655
+        rot_yaw_deg: -0.0064154146042302174
+        trans_horizontal_mm: 0.20080304609677943
+        trans_vertical_mm: 0.03888633868626146
       flange_T_target:
-        rot_deg: 0.014182941472847937
-        trans_mm: 0.20859664460279373
-        rot_tilt_deg: 0.005755718177329207
-        rot_yaw_deg: 0.012962543624865626
-        trans_horizontal_mm: 0.20859664460279345
-        trans_vertical_mm: -1.0553183327211002e-08
+        rot_deg: 0.014182939834087
+        trans_mm: 0.2085966443194244
+        rot_tilt_deg: 0.005755718212483904
+        rot_yaw_deg: 0.012962541816224124
+        trans_horizontal_mm: 0.20859664431942426
+        trans_vertical_mm: -8.095128734009194e-09
   - n_poses: 10
-    loop_rot_rms_deg: 0.0233315278370031
-    loop_trans_rms_mm: 0.330634510899441
+    loop_rot_rms_deg: 0.023331528055418365
+    loop_trans_rms_mm: 0.33063451133584615
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.005058457361126206
-        trans_mm: 0.14740509979758154
-        rot_tilt_deg: 0.003993744654484945
-        rot_yaw_deg: -0.003104511960512309
-        trans_horizontal_mm: 0.14537122570339286
-        trans_vertical_mm: 0.0244022577608749
+        rot_deg: 0.005058455005314409
+        trans_mm: 0.1474050735283883
+        rot_tilt_deg: 0.003993744658952636
+        rot_yaw_deg: -0.003104508116239476
+        trans_horizontal_mm: 0.14537119920584188
+        trans_vertical_mm: 0.024402256931788102
       flange_T_target:
-        rot_deg: 0.01504319022928138
-        trans_mm: 0.254992087135435
-        rot_tilt_deg: 0.004949765281026886
-        rot_yaw_deg: 0.014205541033786278
-        trans_horizontal_mm: 0.2549920871354347
-        trans_vertical_mm: -1.1564804669461637e-08
+        rot_deg: 0.015043186582657657
+        trans_mm: 0.25499208451020755
+        rot_tilt_deg: 0.004949765316916057
+        rot_yaw_deg: 0.014205537159641676
+        trans_horizontal_mm: 0.25499208451020733
+        trans_vertical_mm: -1.0286382856605769e-08
   - n_poses: 11
-    loop_rot_rms_deg: 0.022486425842380576
-    loop_trans_rms_mm: 0.3095331558416699
+    loop_rot_rms_deg: 0.022486426049778904
+    loop_trans_rms_mm: 0.3095331547706805
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.011133477987485466
-        trans_mm: 0.21894284452115098
-        rot_tilt_deg: 0.0019676421682298
-        rot_yaw_deg: -0.010958225969907767
-        trans_horizontal_mm: 0.2189412198151733
-        trans_vertical_mm: -0.0008434647928989847
+        rot_deg: 0.011133475884697375
+        trans_mm: 0.218942827601177
+        rot_tilt_deg: 0.001967642179724991
+        rot_yaw_deg: -0.010958223831430022
+        trans_horizontal_mm: 0.21894120290427174
+        trans_vertical_mm: -0.0008434624053366147
       flange_T_target:
-        rot_deg: 0.020159517309147577
-        trans_mm: 0.16067259675990136
-        rot_tilt_deg: 0.0029095454187174907
-        rot_yaw_deg: 0.019948450658616296
-        trans_horizontal_mm: 0.16067259675990098
-        trans_vertical_mm: -1.1284861933802404e-08
+        rot_deg: 0.020159515142884284
+        trans_mm: 0.16067259816073537
+        rot_tilt_deg: 0.0029095454463581344
+        rot_yaw_deg: 0.019948448465407564
+        trans_horizontal_mm: 0.16067259816073481
+        trans_vertical_mm: -1.3509422747137734e-08
   - n_poses: 13
-    loop_rot_rms_deg: 0.02140564706218072
-    loop_trans_rms_mm: 0.2993125848363945
+    loop_rot_rms_deg: 0.0214056472880082
+    loop_trans_rms_mm: 0.2993125847587625
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.013585176198791573
-        trans_mm: 0.24929967795645575
-        rot_tilt_deg: 0.002411984814322159
-        rot_yaw_deg: -0.013369343350890503
-        trans_horizontal_mm: 0.24703392685208095
-        trans_vertical_mm: 0.03353458532967535
+        rot_deg: 0.0135851737621363
+        trans_mm: 0.24929965803738563
+        rot_tilt_deg: 0.0024119848011473787
+        rot_yaw_deg: -0.01336934087728407
+        trans_horizontal_mm: 0.2470339074401536
+        trans_vertical_mm: 0.03353458024796252
       flange_T_target:
-        rot_deg: 0.01809860927408312
-        trans_mm: 0.12437064933998383
-        rot_tilt_deg: 0.002653192691608887
-        rot_yaw_deg: 0.017903078680894587
-        trans_horizontal_mm: 0.1243706493399829
-        trans_vertical_mm: -1.514700170845984e-08
+        rot_deg: 0.018098606737013516
+        trans_mm: 0.12437065241048662
+        rot_tilt_deg: 0.0026531927094766285
+        rot_yaw_deg: 0.01790307611347451
+        trans_horizontal_mm: 0.1243706524104862
+        trans_vertical_mm: -1.0313333520528545e-08
   - n_poses: 15
-    loop_rot_rms_deg: 0.021179561324994347
-    loop_trans_rms_mm: 0.2959679782875706
+    loop_rot_rms_deg: 0.021179561564272854
+    loop_trans_rms_mm: 0.29596797871703995
     error_vs_truth:
       base_T_cam:
-        rot_deg: 0.021089175674967552
-        trans_mm: 0.31091774865799227
-        rot_tilt_deg: 0.0020600296556438228
-        rot_yaw_deg: -0.020988320764524268
-        trans_horizontal_mm: 0.30581531182893346
-        trans_vertical_mm: 0.05609671542547434
+        rot_deg: 0.021089173864351017
+        trans_mm: 0.3109177331034401
+        rot_tilt_deg: 0.0020600296623738564
+        rot_yaw_deg: -0.02098831894455999
+        trans_horizontal_mm: 0.30581529789513023
+        trans_vertical_mm: 0.056096705175034955
       flange_T_target:
-        rot_deg: 0.022607650225376284
-        trans_mm: 0.10893736765546212
-        rot_tilt_deg: 0.0015132150280354254
-        rot_yaw_deg: 0.022556950791763335
-        trans_horizontal_mm: 0.10893736765546111
-        trans_vertical_mm: -1.4921577862203605e-08
+        rot_deg: 0.02260764830145434
+        trans_mm: 0.1089373696661242
+        rot_tilt_deg: 0.0015132150412185503
+        rot_yaw_deg: 0.022556948862616978
+        trans_horizontal_mm: 0.10893736966612408
+        trans_vertical_mm: -4.9842560634338895e-09
 comparison:
 - solver: kronecker
   refine: false
   vertical_correction: true
   status: ok
-  loop_rot_rms_deg: 0.02118955468218083
-  loop_trans_rms_mm: 0.3023489299577235
-  reproj_rms_px: 0.2403456743995806
-  repeat_positioning_mm: 0.29446969494930125
+  loop_rot_rms_deg: 0.021189554926461105
+  loop_trans_rms_mm: 0.30234893142598884
+  reproj_rms_px: 0.24034567480124208
+  repeat_positioning_mm: 0.2944696959278953
   error_vs_truth:
     base_T_cam:
-      rot_deg: 0.008016618384068124
-      trans_mm: 0.11747933553359194
-      rot_tilt_deg: 0.0008644662675722103
-      rot_yaw_deg: 0.007969872545365554
-      trans_horizontal_mm: 0.10736513966356515
-      trans_vertical_mm: 0.047687745411556515
+      rot_deg: 0.008016620329774491
+      trans_mm: 0.11747931852646516
+      rot_tilt_deg: 0.0008644660288024841
+      rot_yaw_deg: 0.007969874528377788
+      trans_horizontal_mm: 0.10736512506938328
+      trans_vertical_mm: 0.04768773637192636
     flange_T_target:
-      rot_deg: 0.006420138980616826
-      trans_mm: 0.18395947897444104
-      rot_tilt_deg: 0.0004124751780485019
-      rot_yaw_deg: -0.006406875116477961
-      trans_horizontal_mm: 0.183959478974441
-      trans_vertical_mm: -2.7755575615628914e-14
-  raw_orthogonality: 0.00177357377953404
+      rot_deg: 0.006420141070771873
+      trans_mm: 0.18395948154988354
+      rot_tilt_deg: 0.0004124752890458279
+      rot_yaw_deg: -0.006406877203812387
+      trans_horizontal_mm: 0.18395948154988354
+      trans_vertical_mm: -6.245004513516506e-14
+  raw_orthogonality: 0.0017735733934075143
 - solver: kronecker
   refine: true
   vertical_correction: true
   status: ok
-  loop_rot_rms_deg: 0.021179561443877618
-  loop_trans_rms_mm: 0.2959680049853124
-  reproj_rms_px: 0.23797940725771838
-  repeat_positioning_mm: 0.2883302356582737
+  loop_rot_rms_deg: 0.021179561727830504
+  loop_trans_rms_mm: 0.2959680229377598
+  reproj_rms_px: 0.23797981656978548
+  repeat_positioning_mm: 0.2883302160205938
   error_vs_truth:
     base_T_cam:
-      rot_deg: 0.021090244016779152
-      trans_mm: 0.31092950668131125
-      rot_tilt_deg: 0.0020601311538206903
-      rot_yaw_deg: -0.020989384277864325
-      trans_horizontal_mm: 0.3058239490916311
-      trans_vertical_mm: 0.05611479561651311
+      rot_deg: 0.02109400473954123
+      trans_mm: 0.31094105389823007
+      rot_tilt_deg: 0.002060131526834992
+      rot_yaw_deg: -0.0209931630320845
+      trans_horizontal_mm: 0.3058559449398113
+      trans_vertical_mm: 0.0560042850531739
     flange_T_target:
-      rot_deg: 0.022608738723840394
-      trans_mm: 0.10893654289581081
-      rot_tilt_deg: 0.001513217960305979
-      rot_yaw_deg: 0.022558041539938685
-      trans_horizontal_mm: 0.1089365416435183
-      trans_vertical_mm: -1.6517894274592493e-05
-  raw_orthogonality: 0.00177357377953404
+      rot_deg: 0.022612501165549317
+      trans_mm: 0.1089369448078171
+      rot_tilt_deg: 0.0015132131080398251
+      rot_yaw_deg: 0.022561812761409485
+      trans_horizontal_mm: 0.10893690484103698
+      trans_vertical_mm: 9.331514476407232e-05
+  raw_orthogonality: 0.0017735733934075143
 - solver: kronecker
   refine: false
   vertical_correction: false
@@ -613,6 +613,6 @@ provenance:
     timing: false
     seed: 0
   inputs:
-    calibration.yaml: sha256:4eeb67a4f33ef96a6eab7eec2d945c1e1f0d49aade4899409dc1bdd6bc0e28d1
-    poses.yaml: sha256:ae4e366c6e6ea65771c5099d66c820df012ffd14587c8071c624f4c71a5ca3c5
+    calibration.yaml: sha256:ef928a4e18fd5f8afcc027697415e7fcd2cb04c6aabfdddafe981a0b2f3f0b90
+    poses.yaml: sha256:deb17055f4d0dbe678cdfb567c1f029ced47a8cd081373f7a327c73737cbda6c
     session.ground_truth.yaml: sha256:c5a162417ee0b018f36c6e7e2b7d43faef0e8c5eb21a41540135f8d004124d18

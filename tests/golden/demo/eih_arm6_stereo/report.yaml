@@ -7,197 +7,197 @@ metrics:
   dof: 6
   solver: kronecker+refine
   n_poses: 15
-  loop_rot_rms_deg: 0.029520552658890614
-  loop_rot_max_deg: 0.05239526520206692
-  loop_trans_rms_mm: 0.44159472366023117
-  loop_trans_max_mm: 0.7010984942699201
-  reproj_rms_px: 0.6680319756516234
-  reproj_max_px: 1.418036482556072
+  loop_rot_rms_deg: 0.02952054739711168
+  loop_rot_max_deg: 0.052395300218591026
+  loop_trans_rms_mm: 0.44159509450378615
+  loop_trans_max_mm: 0.7011010783985788
+  reproj_rms_px: 0.6680333049179347
+  reproj_max_px: 1.4180414902699787
   reproj_rms_px_by_camera:
-    cam0: 0.6631710834915913
-    cam1: 0.672857752431085
+    cam0: 0.66317244300679
+    cam1: 0.6728590519533512
   n_corners: 720
   repeat_positioning:
     point: board centre (mean of the board points)
     point_in_target_m: [0.14000000000000004, 0.10000000000000002, 0.0]
     frame: base
-    rms_mm: 0.4360304993924167
-    max_mm: 0.720764850802321
-  raw_orthogonality: 0.0016575723830894833
+    rms_mm: 0.43603075501521305
+    max_mm: 0.7207670880663641
+  raw_orthogonality: 0.0016575723679975241
   error_vs_truth:
     source: ground truth
     flange_T_cam:
-      rot_deg: 0.012566366366280961
-      trans_mm: 0.25404986155868603
+      rot_deg: 0.01256642368152368
+      trans_mm: 0.25405485313716936
     base_T_target:
-      rot_deg: 0.02238176587121165
-      trans_mm: 0.24903469162996708
+      rot_deg: 0.022381879510354242
+      trans_mm: 0.24903218141635297
 per_pose:
 - index: 0
   source:
     file: images/cam0_0000.jpg
-  rot_deg: 0.01897786070512114
-  trans_mm: 0.5054803784841965
-  reproj_rms_px: 0.7882074700083808
-  repeat_mm: 0.491551174483952
-  held_out_rot_deg: 0.021343991834041995
-  held_out_trans_mm: 0.5672329760394166
-  held_out_reproj_rms_px: 0.8856555285836627
-  held_out_z: 0.3423962526554772
+  rot_deg: 0.01897779998802738
+  trans_mm: 0.5054811456550637
+  reproj_rms_px: 0.7882083722991537
+  repeat_mm: 0.49155138218968314
+  held_out_rot_deg: 0.021343981490158637
+  held_out_trans_mm: 0.5672329695978533
+  held_out_reproj_rms_px: 0.8856555579652394
+  held_out_z: 0.3423961516302365
 - index: 1
   source:
     file: images/cam0_0001.jpg
-  rot_deg: 0.019308287196833203
-  trans_mm: 0.4390803055931467
-  reproj_rms_px: 0.5980094524065406
-  repeat_mm: 0.4339112023073031
-  held_out_rot_deg: 0.023126570802532446
-  held_out_trans_mm: 0.482839398396531
-  held_out_reproj_rms_px: 0.6492909345371757
-  held_out_z: 0.04338703252909387
+  rot_deg: 0.01930825097205339
+  trans_mm: 0.43908360435972926
+  reproj_rms_px: 0.5980160159478005
+  repeat_mm: 0.4339140197529846
+  held_out_rot_deg: 0.02312656079981505
+  held_out_trans_mm: 0.48283933860682693
+  held_out_reproj_rms_px: 0.6492908022442235
+  held_out_z: 0.043386751507150545
 - index: 2
   source:
     file: images/cam0_0002.jpg
-  rot_deg: 0.01822601255607141
-  trans_mm: 0.2661205172033278
-  reproj_rms_px: 0.35386198462331636
-  repeat_mm: 0.21522151890374566
-  held_out_rot_deg: 0.0207184528535361
-  held_out_trans_mm: 0.32272009407966806
-  held_out_reproj_rms_px: 0.4343120339273609
-  held_out_z: -0.6870067126142987
+  rot_deg: 0.018225972624871817
+  trans_mm: 0.26612212402494717
+  reproj_rms_px: 0.35386431528825296
+  repeat_mm: 0.21522313242343935
+  held_out_rot_deg: 0.02071844194841669
+  held_out_trans_mm: 0.3227200524857381
+  held_out_reproj_rms_px: 0.43431201109631506
+  held_out_z: -0.6870068939039963
 - index: 3
   source:
     file: images/cam0_0003.jpg
-  rot_deg: 0.02141924114702236
-  trans_mm: 0.14469813144347238
-  reproj_rms_px: 0.0842580576911385
-  repeat_mm: 0.11948771400196062
-  held_out_rot_deg: 0.02201697762313215
-  held_out_trans_mm: 0.15561738248625723
-  held_out_reproj_rms_px: 0.09245776727184717
-  held_out_z: -0.5730593196224729
+  rot_deg: 0.021419227951367536
+  trans_mm: 0.14469850894735242
+  reproj_rms_px: 0.08425981665100378
+  repeat_mm: 0.11948800066104133
+  held_out_rot_deg: 0.022016975918288627
+  held_out_trans_mm: 0.15561735667118898
+  held_out_reproj_rms_px: 0.09245775287098328
+  held_out_z: -0.5730604354418342
 - index: 4
   source:
     file: images/cam0_0004.jpg
-  rot_deg: 0.04167805629736764
-  trans_mm: 0.2926607136714501
-  reproj_rms_px: 0.3922800819729605
-  repeat_mm: 0.2816484620928253
-  held_out_rot_deg: 0.04568512580868923
-  held_out_trans_mm: 0.31078554834300814
-  held_out_reproj_rms_px: 0.41530681847748846
-  held_out_z: 1.0299162682671248
+  rot_deg: 0.041678062514799115
+  trans_mm: 0.29266315918349645
+  reproj_rms_px: 0.3922811377197507
+  repeat_mm: 0.2816503871514599
+  held_out_rot_deg: 0.04568512885044324
+  held_out_trans_mm: 0.310785528023514
+  held_out_reproj_rms_px: 0.4153067756103105
+  held_out_z: 1.0299171550331174
 - index: 5
   source:
     file: images/cam0_0005.jpg
-  rot_deg: 0.026167805323742892
-  trans_mm: 0.7010984942699201
-  reproj_rms_px: 1.2814856709728202
-  repeat_mm: 0.720764850802321
-  held_out_rot_deg: 0.029524101246907353
-  held_out_trans_mm: 0.7943666024257069
-  held_out_reproj_rms_px: 1.4576103236151052
-  held_out_z: 0.9937375910296635
+  rot_deg: 0.02616778442531968
+  trans_mm: 0.7011010783985788
+  reproj_rms_px: 1.2814908502415883
+  repeat_mm: 0.7207670880663641
+  held_out_rot_deg: 0.029524085950102936
+  held_out_trans_mm: 0.7943665179485405
+  held_out_reproj_rms_px: 1.4576101765860892
+  held_out_z: 0.9937372379555225
 - index: 6
   source:
     file: images/cam0_0006.jpg
-  rot_deg: 0.013651805272350145
-  trans_mm: 0.2647451407882491
-  reproj_rms_px: 0.3181509738227972
-  repeat_mm: 0.2827006263332301
-  held_out_rot_deg: 0.01451151281493144
-  held_out_trans_mm: 0.32336510253846584
-  held_out_reproj_rms_px: 0.41852000538729495
-  held_out_z: -0.6744907594765952
+  rot_deg: 0.013651773527460229
+  trans_mm: 0.26474743159266606
+  reproj_rms_px: 0.3181588593987656
+  repeat_mm: 0.28270205694280687
+  held_out_rot_deg: 0.014511510698576457
+  held_out_trans_mm: 0.3233650971901581
+  held_out_reproj_rms_px: 0.4185199423536859
+  held_out_z: -0.6744907594765953
 - index: 7
   source:
     file: images/cam0_0007.jpg
-  rot_deg: 0.034275054431802426
-  trans_mm: 0.2379484757848685
-  reproj_rms_px: 0.21433141031065714
-  repeat_mm: 0.1501065786854835
-  held_out_rot_deg: 0.039088254463027716
-  held_out_trans_mm: 0.261580846308302
-  held_out_reproj_rms_px: 0.22375299306831065
+  rot_deg: 0.03427504043660578
+  trans_mm: 0.23794863850189304
+  reproj_rms_px: 0.21433139767070816
+  repeat_mm: 0.1501071008832804
+  held_out_rot_deg: 0.039088247880020445
+  held_out_trans_mm: 0.26158082208903327
+  held_out_reproj_rms_px: 0.22375299151237682
   held_out_z: 0.6744907594765952
 - index: 8
   source:
     file: images/cam0_0008.jpg
-  rot_deg: 0.016931394045281368
-  trans_mm: 0.5425396536419759
-  reproj_rms_px: 0.8413745432768567
-  repeat_mm: 0.519771236329063
-  held_out_rot_deg: 0.020032958893277154
-  held_out_trans_mm: 0.623226058968906
-  held_out_reproj_rms_px: 0.954085356574692
-  held_out_z: 0.5361337492492664
+  rot_deg: 0.01693137146462854
+  trans_mm: 0.5425362073202786
+  reproj_rms_px: 0.8413720097981168
+  repeat_mm: 0.5197674972695173
+  held_out_rot_deg: 0.02003295643308637
+  held_out_trans_mm: 0.6232260782614967
+  held_out_reproj_rms_px: 0.95408529660298
+  held_out_z: 0.5361336882549221
 - index: 9
   source:
     file: images/cam0_0009.jpg
-  rot_deg: 0.027901296286229577
-  trans_mm: 0.4224628113150638
-  reproj_rms_px: 0.7467520381812724
-  repeat_mm: 0.4651286857414973
-  held_out_rot_deg: 0.031151306243177284
-  held_out_trans_mm: 0.4632607643746127
-  held_out_reproj_rms_px: 0.8024261455489501
-  held_out_z: 0.18516895548587553
+  rot_deg: 0.02790127596444434
+  trans_mm: 0.42246133220033755
+  reproj_rms_px: 0.7467513338181139
+  repeat_mm: 0.46512668548733577
+  held_out_rot_deg: 0.031151307894719184
+  held_out_trans_mm: 0.4632607869035867
+  held_out_reproj_rms_px: 0.8024261415121474
+  held_out_z: 0.18516886044897643
 - index: 10
   source:
     file: images/cam0_0010.jpg
-  rot_deg: 0.02745972688699022
-  trans_mm: 0.43458682216009603
-  reproj_rms_px: 0.5576514914480716
-  repeat_mm: 0.36449379376462776
-  held_out_rot_deg: 0.029806536939481845
-  held_out_trans_mm: 0.4702124307704035
-  held_out_reproj_rms_px: 0.5973244136826824
-  held_out_z: 0.08554123687415757
+  rot_deg: 0.027459706023906644
+  trans_mm: 0.434585428207007
+  reproj_rms_px: 0.5576511746887255
+  repeat_mm: 0.36449258330549766
+  held_out_rot_deg: 0.029806531921842804
+  held_out_trans_mm: 0.4702124423407845
+  held_out_reproj_rms_px: 0.5973244057582879
+  held_out_z: 0.08554061336848977
 - index: 11
   source:
     file: images/cam0_0011.jpg
-  rot_deg: 0.05239526520206692
-  trans_mm: 0.6241157373408256
-  reproj_rms_px: 0.7470285093623905
-  repeat_mm: 0.5879988840876291
-  held_out_rot_deg: 0.06474170160427045
-  held_out_trans_mm: 0.7631950776306576
-  held_out_reproj_rms_px: 0.8534075924292345
-  held_out_z: 1.9989030307697826
+  rot_deg: 0.052395300218591026
+  trans_mm: 0.6241142948049038
+  reproj_rms_px: 0.7470277363828806
+  repeat_mm: 0.5879975840145901
+  held_out_rot_deg: 0.06474172096245309
+  held_out_trans_mm: 0.7631950421135685
+  held_out_reproj_rms_px: 0.8534075165494731
+  held_out_z: 1.9989055077485038
 - index: 12
   source:
     file: images/cam0_0012.jpg
-  rot_deg: 0.009937649917752549
-  trans_mm: 0.16483204109272198
-  reproj_rms_px: 0.3134801532869454
-  repeat_mm: 0.18321598583407134
-  held_out_rot_deg: 0.011233652432286247
-  held_out_trans_mm: 0.19508794541519012
-  held_out_reproj_rms_px: 0.36582779830657025
-  held_out_z: -1.558315806493142
+  rot_deg: 0.009937714740873906
+  trans_mm: 0.1648345262192125
+  reproj_rms_px: 0.31348318229267985
+  repeat_mm: 0.18321890943404148
+  held_out_rot_deg: 0.011233668676353586
+  held_out_trans_mm: 0.19508786230061134
+  held_out_reproj_rms_px: 0.3658277734917913
+  held_out_z: -1.558316386467867
 - index: 13
   source:
     file: images/cam0_0013.jpg
-  rot_deg: 0.04891041288006394
-  trans_mm: 0.5929741607964593
-  reproj_rms_px: 0.9496325977091586
-  repeat_mm: 0.6503161205069148
-  held_out_rot_deg: 0.05260104873658221
-  held_out_trans_mm: 0.6478196125378964
-  held_out_reproj_rms_px: 1.0366677217076414
-  held_out_z: 1.3897017764454673
+  rot_deg: 0.04891042690078262
+  trans_mm: 0.5929740594721453
+  reproj_rms_px: 0.9496328627985895
+  repeat_mm: 0.6503165626280452
+  held_out_rot_deg: 0.05260104383200441
+  held_out_trans_mm: 0.6478196104644262
+  held_out_reproj_rms_px: 1.0366676933458665
+  held_out_z: 1.3897026496081586
 - index: 14
   source:
     file: images/cam0_0014.jpg
-  rot_deg: 0.02663830096168887
-  trans_mm: 0.5011305364969741
-  reproj_rms_px: 0.7105639966521661
-  repeat_mm: 0.4883400312155735
-  held_out_rot_deg: 0.02877534664758634
-  held_out_trans_mm: 0.5682892573284257
-  held_out_reproj_rms_px: 0.77028938784401
-  held_out_z: 0.33050487459630595
+  rot_deg: 0.026638304360861117
+  trans_mm: 0.5011317667705046
+  reproj_rms_px: 0.7105645083905638
+  repeat_mm: 0.4883412280998916
+  held_out_rot_deg: 0.028775352138685407
+  held_out_trans_mm: 0.5682892805658158
+  held_out_reproj_rms_px: 0.7702894188297759
+  held_out_z: 0.33050488784455806
 cross_validation:
   method: leave-one-out
   requested: auto
@@ -208,77 +208,77 @@ cross_validation:
     method: linearised
     reason: one Gauss-Newton step of the refinement from the full solution, robot corrections eliminated
       (--refit exact re-solves)
-  held_out_rot_rms_deg: 0.03344090460897564
-  held_out_trans_rms_mm: 0.5014058633612716
+  held_out_rot_rms_deg: 0.03344090435403232
+  held_out_trans_rms_mm: 0.5014058454108667
   fold_deviation:
     transform: flange_T_cam
-    rot_rms_deg: 0.005633039074157888
-    rot_max_deg: 0.016085241893665007
-    trans_rms_mm: 0.07224735805563041
-    trans_max_mm: 0.12429124903221561
+    rot_rms_deg: 0.005633038334359827
+    rot_max_deg: 0.016085197569271306
+    trans_rms_mm: 0.07224716049320015
+    trans_max_mm: 0.1242816414138475
   outlier_z: 3.0
   flagged: []
   folds:
   - fold: 0
     held_out: [0]
-    train_rot_rms_deg: 0.03008867971186946
-    train_trans_rms_mm: 0.43384842092348275
+    train_rot_rms_deg: 0.030088677241081614
+    train_trans_rms_mm: 0.4338484023486577
   - fold: 1
     held_out: [1]
-    train_rot_rms_deg: 0.030314325613790775
-    train_trans_rms_mm: 0.4402309806860908
+    train_rot_rms_deg: 0.0303143236902092
+    train_trans_rms_mm: 0.4402309680549263
   - fold: 2
     held_out: [2]
-    train_rot_rms_deg: 0.030300170404749173
-    train_trans_rms_mm: 0.45194566205556475
+    train_rot_rms_deg: 0.030300167878214632
+    train_trans_rms_mm: 0.4519456433189064
   - fold: 3
     held_out: [3]
-    train_rot_rms_deg: 0.029951684878467926
-    train_trans_rms_mm: 0.4551612902701529
+    train_rot_rms_deg: 0.029951682826951518
+    train_trans_rms_mm: 0.45516127238861254
   - fold: 4
     held_out: [4]
-    train_rot_rms_deg: 0.02857738740941078
-    train_trans_rms_mm: 0.4521123163212988
+    train_rot_rms_deg: 0.02857738439195823
+    train_trans_rms_mm: 0.45211229698333144
   - fold: 5
     held_out: [5]
-    train_rot_rms_deg: 0.02969061186164683
-    train_trans_rms_mm: 0.4143695705265568
+    train_rot_rms_deg: 0.029690610465201755
+    train_trans_rms_mm: 0.4143695559870572
   - fold: 6
     held_out: [6]
-    train_rot_rms_deg: 0.03033991736768013
-    train_trans_rms_mm: 0.4495308852504154
+    train_rot_rms_deg: 0.030339915180665138
+    train_trans_rms_mm: 0.449530868840202
   - fold: 7
     held_out: [7]
-    train_rot_rms_deg: 0.02904749693592848
-    train_trans_rms_mm: 0.45508348520988967
+    train_rot_rms_deg: 0.029047494442427012
+    train_trans_rms_mm: 0.4550834662083005
   - fold: 8
     held_out: [8]
-    train_rot_rms_deg: 0.03016907161558854
-    train_trans_rms_mm: 0.42538689320041184
+    train_rot_rms_deg: 0.03016906981484746
+    train_trans_rms_mm: 0.42538687723908564
   - fold: 9
     held_out: [9]
-    train_rot_rms_deg: 0.029345244591588014
-    train_trans_rms_mm: 0.43873043092049235
+    train_rot_rms_deg: 0.029345242849913956
+    train_trans_rms_mm: 0.43873041746453734
   - fold: 10
     held_out: [10]
-    train_rot_rms_deg: 0.02946754626850835
-    train_trans_rms_mm: 0.4397881641092312
+    train_rot_rms_deg: 0.029467544098531
+    train_trans_rms_mm: 0.43978814548221834
   - fold: 11
     held_out: [11]
-    train_rot_rms_deg: 0.025320159864569047
-    train_trans_rms_mm: 0.41165229076539345
+    train_rot_rms_deg: 0.025320155644774186
+    train_trans_rms_mm: 0.41165227403342947
   - fold: 12
     held_out: [12]
-    train_rot_rms_deg: 0.030376055845423206
-    train_trans_rms_mm: 0.45586035635495215
+    train_rot_rms_deg: 0.03037605321542318
+    train_trans_rms_mm: 0.4558603364600881
   - fold: 13
     held_out: [13]
-    train_rot_rms_deg: 0.027638190658986126
-    train_trans_rms_mm: 0.42765622691781846
+    train_rot_rms_deg: 0.027638188403294614
+    train_trans_rms_mm: 0.4276562061211295
   - fold: 14
     held_out: [14]
-    train_rot_rms_deg: 0.02965233429331584
-    train_trans_rms_mm: 0.4377039298796706
+    train_rot_rms_deg: 0.029652332549649732
+    train_trans_rms_mm: 0.4377039049814865
 convergence:
   order: the first n poses of a random order (seed 0); loop residuals over all 15 poses
   resolved_with:
@@ -290,362 +290,362 @@ convergence:
       (--refit exact re-solves)
   rows:
   - n_poses: 3
-    loop_rot_rms_deg: 0.07288781102810458
-    loop_trans_rms_mm: 0.6417104070008544
+    loop_rot_rms_deg: 0.0728877951789907
+    loop_trans_rms_mm: 0.6417103699909482
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.1734025178397293
-        trans_mm: 1.6529179636144828
+        rot_deg: 0.17340247705016112
+        trans_mm: 1.6529174997961684
       base_T_target:
-        rot_deg: 0.15980420991773928
-        trans_mm: 1.0431551283951916
+        rot_deg: 0.1598041706449794
+        trans_mm: 1.0431549471357207
   - n_poses: 4
-    loop_rot_rms_deg: 0.04203955286602535
-    loop_trans_rms_mm: 0.559698528485773
+    loop_rot_rms_deg: 0.04203956037676563
+    loop_trans_rms_mm: 0.559698584802138
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.05107351274376346
-        trans_mm: 0.12768992054018244
+        rot_deg: 0.051073560070477184
+        trans_mm: 0.12769029035663446
       base_T_target:
-        rot_deg: 0.046239845259576716
-        trans_mm: 0.4187590681020988
+        rot_deg: 0.046239901050619224
+        trans_mm: 0.4187593491867621
   - n_poses: 5
-    loop_rot_rms_deg: 0.040850023216328156
-    loop_trans_rms_mm: 0.5713012506733707
+    loop_rot_rms_deg: 0.0408500207778769
+    loop_trans_rms_mm: 0.5713012586493593
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.04343181343146898
-        trans_mm: 0.34844222090245264
+        rot_deg: 0.04343179361289798
+        trans_mm: 0.34844222692093774
       base_T_target:
-        rot_deg: 0.04471425853987112
-        trans_mm: 0.33403947596252004
+        rot_deg: 0.04471424592717907
+        trans_mm: 0.3340395989391715
   - n_poses: 6
-    loop_rot_rms_deg: 0.03621840213910486
-    loop_trans_rms_mm: 0.5024326722125773
+    loop_rot_rms_deg: 0.036218399162446624
+    loop_trans_rms_mm: 0.5024326709571644
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.041692504891724845
-        trans_mm: 0.4316665706003873
+        rot_deg: 0.04169249174330705
+        trans_mm: 0.431666575784601
       base_T_target:
-        rot_deg: 0.051654948822019986
-        trans_mm: 0.3355738379017366
+        rot_deg: 0.05165493981840677
+        trans_mm: 0.33557390242687385
   - n_poses: 7
-    loop_rot_rms_deg: 0.033058969618194003
-    loop_trans_rms_mm: 0.4789486456304425
+    loop_rot_rms_deg: 0.03305896988670683
+    loop_trans_rms_mm: 0.4789486423664928
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.018005809855621727
-        trans_mm: 0.20991689049907106
+        rot_deg: 0.018005811903873722
+        trans_mm: 0.2099170021312381
       base_T_target:
-        rot_deg: 0.035327734989171834
-        trans_mm: 0.2587865762618007
+        rot_deg: 0.035327740714724755
+        trans_mm: 0.2587866380026842
   - n_poses: 8
-    loop_rot_rms_deg: 0.032284557007331204
-    loop_trans_rms_mm: 0.4745794961831815
+    loop_rot_rms_deg: 0.032284557783786305
+    loop_trans_rms_mm: 0.4745794934081713
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.013742653896798226
-        trans_mm: 0.1836782045366515
+        rot_deg: 0.013742680978842436
+        trans_mm: 0.18367801442588869
       base_T_target:
-        rot_deg: 0.029071788685149112
-        trans_mm: 0.3933339530832429
+        rot_deg: 0.029071816541707506
+        trans_mm: 0.39333410249790424
   - n_poses: 10
-    loop_rot_rms_deg: 0.030649707533195753
-    loop_trans_rms_mm: 0.4656098682681759
+    loop_rot_rms_deg: 0.030649706105632144
+    loop_trans_rms_mm: 0.46560987288303335
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.013073923654770237
-        trans_mm: 0.27832188846917383
+        rot_deg: 0.013073945291565144
+        trans_mm: 0.2783218510171611
       base_T_target:
-        rot_deg: 0.023930658674072597
-        trans_mm: 0.5097419496910327
+        rot_deg: 0.0239306810567953
+        trans_mm: 0.5097420905600237
   - n_poses: 11
-    loop_rot_rms_deg: 0.030348747724363252
-    loop_trans_rms_mm: 0.44561571381964554
+    loop_rot_rms_deg: 0.03034874690732032
+    loop_trans_rms_mm: 0.4456157107691178
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.012469804924703284
-        trans_mm: 0.19756065673084178
+        rot_deg: 0.012469817027806964
+        trans_mm: 0.19756067185602214
       base_T_target:
-        rot_deg: 0.023047107078845448
-        trans_mm: 0.3585733540836843
+        rot_deg: 0.023047122262618513
+        trans_mm: 0.35857349583113385
   - n_poses: 13
-    loop_rot_rms_deg: 0.030073931946451464
-    loop_trans_rms_mm: 0.44325287836697974
+    loop_rot_rms_deg: 0.030073930136650683
+    loop_trans_rms_mm: 0.4432528709810659
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.013123935058594932
-        trans_mm: 0.13051834906886065
+        rot_deg: 0.013123945910676303
+        trans_mm: 0.13051836581898602
       base_T_target:
-        rot_deg: 0.021654432614929425
-        trans_mm: 0.22074283743877351
+        rot_deg: 0.02165445281175364
+        trans_mm: 0.22074301810600924
   - n_poses: 15
-    loop_rot_rms_deg: 0.029520541449030144
-    loop_trans_rms_mm: 0.44159461795392824
+    loop_rot_rms_deg: 0.0295205392615394
+    loop_trans_rms_mm: 0.4415946000074676
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.012566287878944354
-        trans_mm: 0.25404561725859093
+        rot_deg: 0.012566306824335807
+        trans_mm: 0.2540456650217968
       base_T_target:
-        rot_deg: 0.022381952197863323
-        trans_mm: 0.24903367337501495
+        rot_deg: 0.022381981143878963
+        trans_mm: 0.2490337635283065
 comparison:
 - solver: kronecker
   refine: false
   status: ok
-  loop_rot_rms_deg: 0.029318904452676448
-  loop_trans_rms_mm: 0.43905463073105117
-  reproj_rms_px: 0.6568816976446841
-  repeat_positioning_mm: 0.4341502445122365
+  loop_rot_rms_deg: 0.02931890369416465
+  loop_trans_rms_mm: 0.4390546265085833
+  reproj_rms_px: 0.6568816971959499
+  repeat_positioning_mm: 0.43415024332972063
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.017117402628448238
-      trans_mm: 0.2696682660575589
+      rot_deg: 0.01711740131686484
+      trans_mm: 0.2696682409086596
     base_T_target:
-      rot_deg: 0.026791136915409818
-      trans_mm: 0.30126171034653626
-  raw_orthogonality: 0.0016575723830894833
+      rot_deg: 0.02679113642080252
+      trans_mm: 0.30126169757533733
+  raw_orthogonality: 0.0016575723679975241
 - solver: kronecker
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520552658890614
-  loop_trans_rms_mm: 0.44159472366023117
-  reproj_rms_px: 0.6680319756516234
-  repeat_positioning_mm: 0.4360304993924167
+  loop_rot_rms_deg: 0.02952054739711168
+  loop_trans_rms_mm: 0.44159509450378615
+  reproj_rms_px: 0.6680333049179347
+  repeat_positioning_mm: 0.43603075501521305
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566366366280961
-      trans_mm: 0.25404986155868603
+      rot_deg: 0.01256642368152368
+      trans_mm: 0.25405485313716936
     base_T_target:
-      rot_deg: 0.02238176587121165
-      trans_mm: 0.24903469162996708
-  raw_orthogonality: 0.0016575723830894833
+      rot_deg: 0.022381879510354242
+      trans_mm: 0.24903218141635297
+  raw_orthogonality: 0.0016575723679975241
 - solver: tsai
   refine: false
   status: ok
-  loop_rot_rms_deg: 0.029123906964627057
-  loop_trans_rms_mm: 0.4385469013351502
-  reproj_rms_px: 0.6534183116990048
-  repeat_positioning_mm: 0.43330858113504805
+  loop_rot_rms_deg: 0.029123906181466576
+  loop_trans_rms_mm: 0.4385468972923307
+  reproj_rms_px: 0.6534183120905469
+  repeat_positioning_mm: 0.4333085803152021
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.0234813583697498
-      trans_mm: 0.2937933124675284
+      rot_deg: 0.023481358561570062
+      trans_mm: 0.2937932907923108
     base_T_target:
-      rot_deg: 0.03399705202867202
-      trans_mm: 0.32003736758308676
+      rot_deg: 0.03399705210747243
+      trans_mm: 0.32003735189812815
 - solver: tsai
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520550827909244
-  loop_trans_rms_mm: 0.4415947015111028
-  reproj_rms_px: 0.6680319255045283
-  repeat_positioning_mm: 0.43603047777194065
+  loop_rot_rms_deg: 0.029520547377839247
+  loop_trans_rms_mm: 0.44159509430587274
+  reproj_rms_px: 0.6680333043409338
+  repeat_positioning_mm: 0.43603075484273457
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566401816546181
-      trans_mm: 0.25404990590720133
+      rot_deg: 0.012566423941953779
+      trans_mm: 0.2540548538676067
     base_T_target:
-      rot_deg: 0.02238180169547624
-      trans_mm: 0.24903461518309242
+      rot_deg: 0.022381879861300663
+      trans_mm: 0.24903218262977983
 - solver: park
   refine: false
   status: ok
-  loop_rot_rms_deg: 0.0291228899342986
-  loop_trans_rms_mm: 0.43867772904043645
-  reproj_rms_px: 0.653867707843787
-  repeat_positioning_mm: 0.43341214021643787
+  loop_rot_rms_deg: 0.029122889153012636
+  loop_trans_rms_mm: 0.438677724718292
+  reproj_rms_px: 0.6538677072405501
+  repeat_positioning_mm: 0.4334121391046437
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.02277036819907889
-      trans_mm: 0.28982393141261426
+      rot_deg: 0.022770369268822487
+      trans_mm: 0.2898239128248143
     base_T_target:
-      rot_deg: 0.033422014789534715
-      trans_mm: 0.3192601067203476
+      rot_deg: 0.03342201565523174
+      trans_mm: 0.31926009408681527
 - solver: park
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.02952054886082527
-  loop_trans_rms_mm: 0.4415946921590348
-  reproj_rms_px: 0.668031896007715
-  repeat_positioning_mm: 0.4360304700308525
+  loop_rot_rms_deg: 0.029520547380046752
+  loop_trans_rms_mm: 0.4415950943275979
+  reproj_rms_px: 0.6680333044037923
+  repeat_positioning_mm: 0.4360307548617524
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.01256643311602835
-      trans_mm: 0.2540501924868908
+      rot_deg: 0.012566423912032498
+      trans_mm: 0.25405485377014575
     base_T_target:
-      rot_deg: 0.022381837614372065
-      trans_mm: 0.249034838090288
+      rot_deg: 0.022381879820973654
+      trans_mm: 0.24903218249357717
 - solver: horaud
   refine: false
   status: ok
-  loop_rot_rms_deg: 0.029122760029147054
-  loop_trans_rms_mm: 0.43861244197750415
-  reproj_rms_px: 0.6536198500106989
-  repeat_positioning_mm: 0.4333375504949486
+  loop_rot_rms_deg: 0.029122759247865126
+  loop_trans_rms_mm: 0.4386124376571914
+  reproj_rms_px: 0.6536198494228153
+  repeat_positioning_mm: 0.4333375493881371
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.02290091037941038
-      trans_mm: 0.2899993367795873
+      rot_deg: 0.022900911401171946
+      trans_mm: 0.28999931791056294
     base_T_target:
-      rot_deg: 0.033550913252218574
-      trans_mm: 0.320141437988489
+      rot_deg: 0.033550914078757814
+      trans_mm: 0.3201414254305298
 - solver: horaud
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520553064002697
-  loop_trans_rms_mm: 0.44159473073446526
-  reproj_rms_px: 0.6680320060830737
-  repeat_positioning_mm: 0.4360305023568429
+  loop_rot_rms_deg: 0.029520547379115848
+  loop_trans_rms_mm: 0.44159509431859423
+  reproj_rms_px: 0.6680333043776997
+  repeat_positioning_mm: 0.4360307548537321
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566372222030707
-      trans_mm: 0.2540497460651653
+      rot_deg: 0.012566423924435676
+      trans_mm: 0.25405485380713544
     base_T_target:
-      rot_deg: 0.022381761546745742
-      trans_mm: 0.24903431601167292
+      rot_deg: 0.02238187983777113
+      trans_mm: 0.24903218254783957
 - solver: andreff
   refine: false
   status: ok
-  loop_rot_rms_deg: 0.029136394632934267
-  loop_trans_rms_mm: 0.44000339697443436
-  reproj_rms_px: 0.6626166301434849
-  repeat_positioning_mm: 0.43496725956453686
+  loop_rot_rms_deg: 0.029136393852525706
+  loop_trans_rms_mm: 0.44000339495421825
+  reproj_rms_px: 0.6626166329248098
+  repeat_positioning_mm: 0.43496726058255264
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.021357283695310248
-      trans_mm: 0.2913447677014544
+      rot_deg: 0.021357284200034802
+      trans_mm: 0.2913447699449335
     base_T_target:
-      rot_deg: 0.03182634094651054
-      trans_mm: 0.24264604667616613
-  raw_orthogonality: 0.0010240515949909855
+      rot_deg: 0.03182634146395735
+      trans_mm: 0.2426460576883985
+  raw_orthogonality: 0.0010240515890396046
 - solver: andreff
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.02952055579813754
-  loop_trans_rms_mm: 0.44159474693099265
-  reproj_rms_px: 0.6680320337746696
-  repeat_positioning_mm: 0.43603051781878954
+  loop_rot_rms_deg: 0.02952054738571459
+  loop_trans_rms_mm: 0.44159509438069816
+  reproj_rms_px: 0.668033304553538
+  repeat_positioning_mm: 0.4360307549083281
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566314668113678
-      trans_mm: 0.25404955594161444
+      rot_deg: 0.012566423835351623
+      trans_mm: 0.254054853406957
     base_T_target:
-      rot_deg: 0.022381709700245805
-      trans_mm: 0.24903454288225724
-  raw_orthogonality: 0.0010240515949909855
+      rot_deg: 0.022381879717709868
+      trans_mm: 0.249032182081314
+  raw_orthogonality: 0.0010240515890396046
 - solver: daniilidis
   refine: false
   status: ok
-  loop_rot_rms_deg: 0.029165607400358822
-  loop_trans_rms_mm: 0.43902267351709756
-  reproj_rms_px: 0.6474247434963438
-  repeat_positioning_mm: 0.4347921225769282
+  loop_rot_rms_deg: 0.02916560662693584
+  loop_trans_rms_mm: 0.43902266962016645
+  reproj_rms_px: 0.6474247437844051
+  repeat_positioning_mm: 0.4347921218421563
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.020652593668001724
-      trans_mm: 0.26052520257695977
+      rot_deg: 0.02065259270646134
+      trans_mm: 0.260525183043669
     base_T_target:
-      rot_deg: 0.030731018747623955
-      trans_mm: 0.3568805405168852
+      rot_deg: 0.030731018122214522
+      trans_mm: 0.3568805314935307
 - solver: daniilidis
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520549118912276
-  loop_trans_rms_mm: 0.4415946954408301
-  reproj_rms_px: 0.6680318951367616
-  repeat_positioning_mm: 0.43603047327653943
+  loop_rot_rms_deg: 0.02952054735367249
+  loop_trans_rms_mm: 0.4415950939992943
+  reproj_rms_px: 0.6680333034085651
+  repeat_positioning_mm: 0.4360307545795315
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.01256641877603576
-      trans_mm: 0.25404988836024656
+      rot_deg: 0.012566424259642602
+      trans_mm: 0.2540548536280637
     base_T_target:
-      rot_deg: 0.02238182806724144
-      trans_mm: 0.2490346859417754
+      rot_deg: 0.02238188029415282
+      trans_mm: 0.24903218408710912
 - solver: shah
   refine: false
   status: ok
-  loop_rot_rms_deg: 0.029122760029146762
-  loop_trans_rms_mm: 0.43811414570174334
-  reproj_rms_px: 0.6489463843509148
-  repeat_positioning_mm: 0.43342508297688676
+  loop_rot_rms_deg: 0.029122759247865077
+  loop_trans_rms_mm: 0.4381141423293698
+  reproj_rms_px: 0.6489463849214315
+  repeat_positioning_mm: 0.4334250828982531
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.02290091071902673
-      trans_mm: 0.2644940221750205
+      rot_deg: 0.02290091174089421
+      trans_mm: 0.2644940644468367
     base_T_target:
-      rot_deg: 0.03355091398185854
-      trans_mm: 0.33301989623951495
+      rot_deg: 0.03355091480857639
+      trans_mm: 0.33301994045492195
 - solver: shah
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520552605911257
-  loop_trans_rms_mm: 0.4415947201341861
-  reproj_rms_px: 0.6680319617948522
-  repeat_positioning_mm: 0.43603049520573495
+  loop_rot_rms_deg: 0.02952054735308445
+  loop_trans_rms_mm: 0.4415950940058818
+  reproj_rms_px: 0.6680333034368658
+  repeat_positioning_mm: 0.43603075458436424
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566367756833804
-      trans_mm: 0.2540498225112947
+      rot_deg: 0.01256642426937918
+      trans_mm: 0.25405485391441457
     base_T_target:
-      rot_deg: 0.02238176913957541
-      trans_mm: 0.24903467740115523
+      rot_deg: 0.02238188030585569
+      trans_mm: 0.24903218415343154
 - solver: li
   refine: false
   status: ok
-  loop_rot_rms_deg: 0.029135361248735274
-  loop_trans_rms_mm: 1.2228596238885
-  reproj_rms_px: 1.4685053386394291
-  repeat_positioning_mm: 0.5301154521998405
+  loop_rot_rms_deg: 0.029135360467914772
+  loop_trans_rms_mm: 1.2228597800081251
+  reproj_rms_px: 1.4685055041014268
+  repeat_positioning_mm: 0.5301154751527728
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.024421675249151717
-      trans_mm: 0.8212970760533546
+      rot_deg: 0.024421676229243173
+      trans_mm: 0.821297188260045
     base_T_target:
-      rot_deg: 0.03452497282622554
-      trans_mm: 0.7346231385025217
+      rot_deg: 0.03452497365361972
+      trans_mm: 0.7346232668209088
 - solver: li
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520553842864415
-  loop_trans_rms_mm: 0.44159472733290966
-  reproj_rms_px: 0.6680319964366829
-  repeat_positioning_mm: 0.43603050129522414
+  loop_rot_rms_deg: 0.02952054752310113
+  loop_trans_rms_mm: 0.4415950959041662
+  reproj_rms_px: 0.668033309092816
+  repeat_positioning_mm: 0.43603075624294196
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566364383139877
-      trans_mm: 0.25404969606582534
+      rot_deg: 0.012566422035619624
+      trans_mm: 0.25405485159920405
     base_T_target:
-      rot_deg: 0.02238174552852981
-      trans_mm: 0.24903441615904595
+      rot_deg: 0.022381877247823083
+      trans_mm: 0.24903217418149062
 - solver: sylvester
   refine: false
   status: ok
-  loop_rot_rms_deg: 0.029349640379083386
-  loop_trans_rms_mm: 0.4393104405541043
-  reproj_rms_px: 0.6577377630192023
-  repeat_positioning_mm: 0.43441260848244356
+  loop_rot_rms_deg: 0.02934963962945123
+  loop_trans_rms_mm: 0.4393104359548596
+  reproj_rms_px: 0.6577377614098453
+  repeat_positioning_mm: 0.4344126069110474
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.016326126505659188
-      trans_mm: 0.2667908000365682
+      rot_deg: 0.01632612568600844
+      trans_mm: 0.26679077514379934
     base_T_target:
-      rot_deg: 0.02598152258815225
-      trans_mm: 0.2989081542740395
+      rot_deg: 0.025981522517579722
+      trans_mm: 0.29890814423890255
 - solver: sylvester
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.02952055378875634
-  loop_trans_rms_mm: 0.4415947334650526
-  reproj_rms_px: 0.6680320052685521
-  repeat_positioning_mm: 0.4360305067976813
+  loop_rot_rms_deg: 0.029520547400487512
+  loop_trans_rms_mm: 0.44159509453719653
+  reproj_rms_px: 0.6680333050144591
+  repeat_positioning_mm: 0.4360307550445859
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.01256635154702105
-      trans_mm: 0.2540496684850416
+      rot_deg: 0.01256642363591775
+      trans_mm: 0.25405485299813135
     base_T_target:
-      rot_deg: 0.022381750745734806
-      trans_mm: 0.24903438016783896
+      rot_deg: 0.022381879449030903
+      trans_mm: 0.2490321812128029
 plots: [report_summary.png]
 provenance:
   tool: handeye 0.1.0
@@ -671,6 +671,6 @@ provenance:
     timing: false
     seed: 0
   inputs:
-    calibration.yaml: sha256:ab83bea58d618e7e3f77a0a2ed1e8f00d90fa5fa34698ba1b381a2271afc41bb
+    calibration.yaml: sha256:898fe10b05252107a2dcf34d32d2277d243e2ca10343dff2db4e66e2d364f5fc
     ground_truth.yaml: sha256:3fa31e1d2244c6cd8da2b40d9583a901d1f2750efdbcd870a51966277e8512ea
-    poses.yaml: sha256:6313cd342491cda0cddf6a32887ee2c86f310702143ebd2382d6147cdabf0bc8
+    poses.yaml: sha256:c57940392fbae80b4974755197f4536498e317a3e7a5f0400a0930d0feaacd09
