@@ -241,12 +241,18 @@ def test_default_refinement_estimates_the_robot_noise_and_says_nothing_of_a_heig
 
 def _bench_table(path, n: int) -> None:
     """The CSV table of bench/bench_large.py (its own generator): noise-free, eye-in-hand, Y rotvec [3.1, 0, 0.1]."""
+    import importlib.util
     import subprocess
     import sys
+    from pathlib import Path
 
-    from bench.bench_large import TABLE
-
-    subprocess.run([sys.executable, "-c", TABLE, str(n), str(path)], check=True)
+    # by file, not `import bench.bench_large`: tests that put bench/ on sys.path make `bench` bench/bench.py
+    source = Path(__file__).resolve().parents[2] / "bench" / "bench_large.py"
+    spec = importlib.util.spec_from_file_location("handeye_bench_large", source)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    subprocess.run([sys.executable, "-c", module.TABLE, str(n), str(path)], check=True)
 
 
 def test_the_bench_chain_is_read_as_given_not_both_inverted(tmp_path):
