@@ -11,15 +11,13 @@ OpenCV is imported inside the functions.
 
 from __future__ import annotations
 
-import threading
 import zlib
-from collections import OrderedDict
-from typing import Any
 
 import numpy as np
 
 from handeye_cli.core.board import BoardSpec
 from handeye_cli.core.camera import CameraModel
+from handeye_cli.core.lru import LRU
 from handeye_cli.core.render_geometry import RAY_GRID_STEP, camera_rays, sample_geometry, texture_lod
 from handeye_cli.core.se3 import apply_T, check_se3, invert_T
 from handeye_cli.errors import InputError
@@ -34,8 +32,7 @@ IR_FULL_SCALE = 4000.0
 
 # The mip levels of the last few prints (``_mip_levels``), 26 MB for a 2560x1920 print.
 _LEVEL_CACHE_SIZE = 2
-_LEVEL_CACHE: OrderedDict[tuple[Any, ...], list[np.ndarray]] = OrderedDict()
-_LEVEL_CACHE_LOCK = threading.Lock()
+_LEVEL_CACHE: LRU[list[np.ndarray]] = LRU(_LEVEL_CACHE_SIZE)
 
 
 def visible_points(
@@ -246,8 +243,7 @@ def _mip_levels(texture: np.ndarray, top: float) -> list[np.ndarray]:
     texture = np.ascontiguousarray(texture)
     # Two checksums of the pixels (a fifth of the cost of a cryptographic hash).
     key = (texture.shape, zlib.crc32(texture.data), zlib.adler32(texture.data))
-    with _LEVEL_CACHE_LOCK:
-        levels = _LEVEL_CACHE.pop(key, None)
+    levels = _LEVEL_CACHE.pop(key)
     level: np.ndarray
     if levels is None:
         level = texture.astype(np.float32) * np.float32((PAPER_REFLECTANCE - INK_REFLECTANCE) / 255.0)
@@ -258,10 +254,7 @@ def _mip_levels(texture: np.ndarray, top: float) -> list[np.ndarray]:
         level = cv2.pyrDown(levels[-1])
         level.setflags(write=False)
         levels.append(level)
-    with _LEVEL_CACHE_LOCK:
-        _LEVEL_CACHE[key] = levels
-        while len(_LEVEL_CACHE) > _LEVEL_CACHE_SIZE:
-            _LEVEL_CACHE.popitem(last=False)
+    _LEVEL_CACHE.put(key, levels)
     return levels[: int(top) + 1]
 
 

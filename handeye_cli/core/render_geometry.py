@@ -11,13 +11,11 @@ Numpy in, numpy out; OpenCV is imported inside the functions.
 from __future__ import annotations
 
 import dataclasses
-import threading
-from collections import OrderedDict
-from typing import Any
 
 import numpy as np
 
 from handeye_cli.core.camera import CameraModel
+from handeye_cli.core.lru import LRU
 
 # Rays are back-projected exactly on a grid every RAY_GRID_STEP samples and
 # interpolated linearly in between, since Newton's method on every sample of a
@@ -56,8 +54,7 @@ class CameraRays:
 # recording reuses them (``camera_rays``). 78 MB per 1280x960 camera at supersample 2;
 # a few cameras are kept, the least recently used dropped.
 _RAY_CACHE_SIZE = 4
-_RAY_CACHE: OrderedDict[tuple[Any, ...], CameraRays] = OrderedDict()
-_RAY_CACHE_LOCK = threading.Lock()
+_RAY_CACHE: LRU[CameraRays] = LRU(_RAY_CACHE_SIZE)
 
 
 def _ray_grid(camera: CameraModel, supersample: int) -> np.ndarray:
@@ -123,21 +120,16 @@ def camera_rays(camera: CameraModel, supersample: int) -> CameraRays:
         if f.name != "camera_id"
         for v in (getattr(camera, f.name),)
     )
-    with _RAY_CACHE_LOCK:
-        rays = _RAY_CACHE.get(key)
-        if rays is not None:
-            _RAY_CACHE.move_to_end(key)
-            return rays
+    cached = _RAY_CACHE.get(key)
+    if cached is not None:
+        return cached
     grid = _ray_grid(camera, supersample)
     x, y = _sample_rays(camera, supersample, grid)
     bounds = _block_bounds(x, y)
     for a in (grid, x, y, bounds):
         a.setflags(write=False)
     rays = CameraRays(grid=grid, x=x, y=y, bounds=bounds)
-    with _RAY_CACHE_LOCK:
-        _RAY_CACHE[key] = rays
-        while len(_RAY_CACHE) > _RAY_CACHE_SIZE:
-            _RAY_CACHE.popitem(last=False)
+    _RAY_CACHE.put(key, rays)
     return rays
 
 

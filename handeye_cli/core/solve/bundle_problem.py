@@ -5,7 +5,6 @@ Split from :mod:`handeye_cli.core.solve.bundle` (docs/solvers.md#corner-bundle).
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -15,6 +14,7 @@ import numpy as np
 from handeye_cli.core import se3
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.chain import perturb as _perturb
+from handeye_cli.core.lru import LRU
 from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve.bundle_normal import SINGULAR_RTOL
 from handeye_cli.core.solve.bundle_views import MIN_CORNER_SIGMA_PX, Views, board_pose, chain, height_residual
@@ -362,7 +362,7 @@ def pnp_starts(
 #: Views whose PnP pose is kept per process: a refit on a subset of frames (the frame jackknife) and a
 #: re-solve of the same session meet the same views again.
 PNP_CACHE_SIZE = 4096
-_pnp_cache: OrderedDict[tuple[object, ...], np.ndarray] = OrderedDict()
+_pnp_cache: LRU[np.ndarray] = LRU(PNP_CACHE_SIZE)
 
 
 def _board_pose_cached(camera: CameraModel, points: np.ndarray, uv: np.ndarray) -> np.ndarray:
@@ -377,11 +377,7 @@ def _board_pose_cached(camera: CameraModel, points: np.ndarray, uv: np.ndarray) 
     T = _pnp_cache.get(key)
     if T is None:
         T = board_pose(camera, points, uv)
-        _pnp_cache[key] = T
-        if len(_pnp_cache) > PNP_CACHE_SIZE:
-            _pnp_cache.popitem(last=False)
-    else:
-        _pnp_cache.move_to_end(key)
+        _pnp_cache.put(key, T)
     return T.copy()
 
 
