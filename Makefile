@@ -19,8 +19,10 @@ $(STAMP): pyproject.toml constraints.txt
 venv: $(STAMP)
 
 # One BLAS thread per test process: two xdist workers share the cores instead of fighting over them.
+# --dist loadgroup: each test goes to the first free worker, except those sharing a module- or
+# session-scoped fixture, which tests/conftest.py puts in one xdist_group (the fixture runs once).
 PYTEST := OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -p no:cacheprovider \
-	-n auto --dist loadfile
+	-n auto --dist loadgroup
 
 # The default suite; the seeded Monte-Carlo tests at their full seed counts are marked `slow`.
 test: venv

@@ -16,6 +16,13 @@ translation. "default, per seed" is the steadier statistic
 ``sqrt(mean over seeds of e^T B^-1 e / 3)`` per block, each seed's error in units
 of its own bound ``B`` (1 for an efficient estimator, whatever the geometry of
 each draw). NEES is the default's mean ``e^T C^-1 e / 12`` over seeds (1 is right).
+With gross outliers the bound is that of the clean poses: a camera pose off by degrees says nothing
+about X, so no estimator, even one told which poses are bad, can do better.
+
+The realistic table (:func:`bench_crlb_realistic`) simulates whole sessions of the sample scenarios
+(0.3 px corners through PnP); its bound is at the pose set's PnP covariances, with the robot's degrees
+of freedom as `solve` finds them in the motion and, on 4-DOF, the height given with its sigma (drawn
+with it, as the pose-level table does).
 Run alone: ``python bench/bench_crlb.py``.
 """
 
@@ -125,9 +132,18 @@ def _case(family, n: int, seed: int) -> dict:
         key = "target_height_m" if cfg is Configuration.eye_to_hand else "target_z_in_base_m"
         value = getattr(sc, key) + HEIGHT_SIGMA_M * rng.normal()
         constraint = VerticalConstraint(**{key: value, "sigma_m": HEIGHT_SIGMA_M})
+    P, C = sc.base_T_flange, sc.cam_T_target
+    clean = np.ones(n, dtype=bool)
+    if outliers:
+        C, bad = _gross(rng, C)
+        clean[bad] = False
+        keep = ransac_frames(P, C, cfg, rng=np.random.default_rng(seed), dof=dof).inliers
+        P, C = P[keep], C[keep]
+    # a gross outlier's camera pose says nothing about X: the bound is that of the clean poses (what an
+    # estimator told which poses are bad could reach), not of all n as if every one were clean
     bound = cramer_rao_bound(
-        truth.base_T_flange,
-        truth.cam_T_target,
+        truth.base_T_flange[clean],
+        truth.cam_T_target[clean],
         cfg,
         truth.X,
         truth.Y,
@@ -135,11 +151,6 @@ def _case(family, n: int, seed: int) -> dict:
         constraint=constraint,
         **SIGMAS,
     )
-    P, C = sc.base_T_flange, sc.cam_T_target
-    if outliers:
-        C, _ = _gross(rng, C)
-        keep = ransac_frames(P, C, cfg, rng=np.random.default_rng(seed), dof=dof).inliers
-        P, C = P[keep], C[keep]
     row: dict = {"bound": _bound_medians(bound.covariance, rng)}
     t0 = time.perf_counter()
     X, Y, cov = _default(P, C, cfg, constraint)
@@ -189,9 +200,10 @@ def _ratio(rows: list[dict], key: str) -> str:
 
 
 #: Sessions of the sample scenarios through `simulate` (0.3 px corners through PnP, robot 0.2 mm / 0.02 deg).
-#: (e2h_parallel4 is left out: its errors come out at 0.5-0.7x this bound, so the bound's 4-DOF model does
-#: not match that simulation yet; see docs/solvers.md#how-the-bound-is-benchmarked.)
-REALISTIC = (("6-DOF eye-in-hand (sample eih_arm6_stereo)", "eih_arm6_stereo"),)
+REALISTIC = (
+    ("6-DOF eye-in-hand (sample eih_arm6_stereo)", "eih_arm6_stereo"),
+    ("4-DOF eye-to-hand, height given (sample e2h_parallel4)", "e2h_parallel4"),
+)
 #: Seeds per realistic cell (each simulates a session: about 1 s).
 REALISTIC_SEEDS = 40
 
@@ -205,29 +217,52 @@ def _efficiency(X, X_true, bound_cov) -> list[float]:
     ]
 
 
+def _sibling(name: str):
+    """``bench/<name>.py`` loaded by file (from the tests, ``bench`` is the folder, not bench.py)."""
+    import importlib.util
+
+    key = f"_handeye_bench_{name}"
+    if key not in sys.modules:
+        spec = importlib.util.spec_from_file_location(key, Path(__file__).with_name(f"{name}.py"))
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[key] = module
+        spec.loader.exec_module(module)
+    return sys.modules[key]
+
+
 def _realistic_case(scenario: str, n: int, seed: int) -> dict:
     """One simulated session: the default on the bare pose pairs (a table from another tool) and with the pose
     set's PnP covariances, against the bound of those covariances (a plug-in bound at the measured poses)."""
     from dataclasses import replace
 
-    from bench import _poses
     from handeye_cli.core.solve import VerticalConstraint, solve
     from handeye_cli.core.solve.crlb import cramer_rao_bound
     from handeye_cli.core.solve.opencv import opencv_hand_eye
     from handeye_cli.stages.solve import SolveOptions
     from handeye_cli.stages.solve_refine import refine_pose_pairs
 
-    a, X_true, Y_true, constraints = _poses(scenario, n, seed=seed, covariances=True)
-    dof = 4 if constraints else 6
+    a, X_true, Y_true, constraints = _sibling("bench")._poses(scenario, n, seed=seed, covariances=True)
     # the height and its sigma, not target_flat: the bound's model has Y's rotation free
     given = {k: v for k, v in (constraints or {}).items() if k != "target_flat"}
     constraint = VerticalConstraint(**given) if given else None
     P, C, cfg = a.base_T_flange, a.cam_T_target, a.configuration
+    start = solve(P, C, cfg, constraints=constraint)
+    # the robot's degrees of freedom as `solve` decides them from the motion: a 6-DOF arm's pose set may
+    # carry a height too (eih_arm6_stereo: the board on the table), which only a 4-DOF model uses
+    dof = start.dof
+    constraint = constraint if dof == 4 else None
+    if constraint is not None:
+        # the scenario's height is the truth exactly: given so, the estimate would beat a bound that counts
+        # it as a measurement of its sigma; draw it with that sigma, as the pose-level table does
+        key = constraint.given()[0]
+        noisy = getattr(constraint, key) + constraint.sigma_m * np.random.default_rng(10_000 + seed).normal()
+        constraint = replace(constraint, **{key: noisy})
+        start = solve(P, C, cfg, constraints=constraint)
     bound = cramer_rao_bound(
         P, C, cfg, X_true, Y_true, robot_sigma_deg=0.02, robot_sigma_mm=0.2,
         cam_covariances=a.cov_cam_T_target, dof=dof, constraint=constraint,
     )  # fmt: skip
-    start = solve(P, C, cfg, constraints=constraint)
     row: dict = {"bound": _bound_medians(bound.covariance, np.random.default_rng(seed))}
     for key, arrays in (("table", replace(a, cov_cam_T_target=None)), ("covariances", a)):
         X = refine_pose_pairs(arrays, start, SolveOptions(), constraint)["X"]

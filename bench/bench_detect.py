@@ -11,6 +11,12 @@ are waited for here; on a shared machine the CPU time is the steadier figure). C
 the RMS distance, px, of the detected corners from the simulator's true projections (the bare
 loop's corners are given their best-fitting grid order, which the bare loop itself does not know).
 
+The bare loop gets its frames already read out of the MCAP; a lab's script does not. So the same
+JPEG files are also written as a lab's folder (``images/``, ``poses/`` 4x4 text files,
+``camera.yaml``), and the lab script (``cv2.imread`` + the bare loop) runs on it as its own process,
+start-up, imports and file reading timed, against ``handeye detect FOLDER``: the like-for-like
+comparison of what a user runs from the shell.
+
 Usage: ``python bench/bench_detect.py [--n 200] [--work DIR]``; DIR keeps the rendered recording
 (rendering 200 images at 1280x960 takes minutes) so a second run reuses it. Prints Markdown.
 """
@@ -54,6 +60,86 @@ def make_recording(work: Path, n: int) -> tuple[Path, Path]:
         [EXE, "simulate", str(scen), "-o", str(rec), "--ground-truth", str(truth), "-q"], check=True
     )
     return rec, truth
+
+
+def make_folder(rec: Path, truth_path: Path, work: Path) -> Path:
+    """The recording's JPEG files as a lab's folder: ``images/img_NNNN.jpg``, ``poses/pose_NNNN.txt`` (4x4
+    base_T_flange, m, as ``np.savetxt`` writes) and ``camera.yaml`` (OpenCV FileStorage intrinsics), once."""
+    import cv2
+
+    from handeye_cli.io.artefact import read_artefact
+    from handeye_cli.io.readers import open_recording
+    from handeye_cli.model import pose_from_dict
+
+    folder = work / f"folder{rec.stem}"
+    if (folder / "camera.yaml").exists():
+        return folder
+    (folder / "images").mkdir(parents=True, exist_ok=True)
+    (folder / "poses").mkdir(exist_ok=True)
+    recording = open_recording(rec)
+    frames = [f for f in recording.image_frames() if f.camera_id == "cam0"]
+    truth = read_artefact(truth_path, "ground_truth")["frames"]
+    for k, (frame, t) in enumerate(zip(frames, truth, strict=True)):
+        (folder / "images" / f"img_{k:04d}.jpg").write_bytes(bytes(memoryview(frame.data).cast("B")))
+        np.savetxt(
+            folder / "poses" / f"pose_{k:04d}.txt", pose_from_dict(t["base_T_flange"], "base_T_flange")
+        )
+    cam = recording.cameras["cam0"]
+    fs = cv2.FileStorage(str(folder / "camera.tmp.yaml"), cv2.FILE_STORAGE_WRITE)
+    fs.write("image_width", cam.width_px)
+    fs.write("image_height", cam.height_px)
+    fs.write("camera_matrix", np.asarray(cam.K))
+    fs.write("distortion_coefficients", np.asarray(cam.dist).reshape(1, -1))
+    fs.release()
+    (folder / "camera.tmp.yaml").rename(folder / "camera.yaml")
+    return folder
+
+
+LAB = "lab script on the folder of JPEG files (own process: start-up, imports and reading included),"
+FOLDER_CLI = "handeye detect FOLDER (the same JPEG files; CLI, start-up included)"
+#: The lab script on a folder, as its own process: start-up, imports and reading the files timed too.
+LAB_SCRIPT = """
+import glob, sys, time
+t0 = time.perf_counter()
+import cv2, numpy as np
+cv2.setNumThreads(1)
+folder, k, m = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+fs = cv2.FileStorage(folder + "/camera.yaml", cv2.FILE_STORAGE_READ)
+K, dist = fs.getNode("camera_matrix").mat(), fs.getNode("distortion_coefficients").mat()
+sx, sy, sq = (int(v) for v in sys.argv[4:7])
+pattern = (sx - 1, sy - 1)
+obj = np.zeros((pattern[0] * pattern[1], 3), np.float32)
+obj[:, :2] = np.mgrid[0 : pattern[0], 0 : pattern[1]].T.reshape(-1, 2) * sq / 1000.0
+criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 0.001)
+found = 0
+for name in sorted(glob.glob(folder + "/images/*.jpg"))[k::m]:
+    grey = cv2.imread(name, cv2.IMREAD_GRAYSCALE)
+    ok, corners = cv2.findChessboardCorners(grey, pattern, None)
+    if ok:
+        corners = cv2.cornerSubPix(grey, corners, (11, 11), (-1, -1), criteria)
+        cv2.solvePnP(obj, corners, K, dist)
+        found += 1
+print(found)
+"""
+
+
+def lab_script(folder: Path, jobs: int) -> tuple[float, float]:
+    """(wall s, CPU s) of the lab script on the folder, ``jobs`` processes at once, start-up included."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    spec = [str(BOARD["squares_x"]), str(BOARD["squares_y"]), str(int(BOARD["square_mm"]))]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", LAB_SCRIPT, str(folder), str(k), str(jobs), *spec],
+            stdout=subprocess.DEVNULL,
+        )
+        for k in range(jobs)
+    ]
+    for proc in procs:
+        proc.wait()
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def true_corners(truth_path: Path, camera, board) -> list[np.ndarray]:
@@ -194,12 +280,24 @@ def _reap_orphans(known: set[int]) -> None:
             pass
 
 
-def run_cli(rec: Path, board_yaml: Path, out: Path, jobs: int) -> tuple[float, float]:
+def run_cli(rec: Path, board_yaml: Path, out: Path, jobs: int, extra: list[str] = ()) -> tuple[float, float]:
     """(wall s, CPU s of the CLI and its workers) of one ``handeye detect`` run, start-up included."""
     known = _children()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    args = [EXE, "detect", str(rec), "--board", str(board_yaml), "-o", str(out), "-j", str(jobs), "-q"]
+    args = [
+        EXE,
+        "detect",
+        str(rec),
+        "--board",
+        str(board_yaml),
+        "-o",
+        str(out),
+        "-j",
+        str(jobs),
+        "-q",
+        *extra,
+    ]
     subprocess.run(args, check=True)
     wall = time.perf_counter() - t0
     _reap_orphans(known)
@@ -213,7 +311,9 @@ def corner_error(found: list[tuple[np.ndarray, np.ndarray] | None], truth: list[
     return len(sq), float(np.sqrt(np.mean(np.concatenate(sq)))) if sq else float("nan")
 
 
-def _measure(rec: Path, board, board_yaml: Path, work: Path, truth, best_order, finders: dict) -> list:
+def _measure(
+    rec: Path, truth_path: Path, board, board_yaml: Path, work: Path, truth, best_order, finders: dict
+) -> list:
     """One round of every measurement: rows (name, processes, wall s, CPU s, found, RMS px)."""
     from handeye_cli.io.artefact import read_artefact
 
@@ -225,14 +325,22 @@ def _measure(rec: Path, board, board_yaml: Path, work: Path, truth, best_order, 
     wall, cpu, found = in_process(rec, board)
     name = "handeye per-frame path in-process (decode + detect_board), 1 process"
     rows.append((name, 1, wall, cpu, *corner_error(found, truth)))
+    folder = make_folder(rec, truth_path, work)
+    for jobs in (1, 2):
+        wall, cpu = lab_script(folder, jobs)
+        rows.append(
+            (f"{LAB} {jobs} process{'es' if jobs > 1 else ''}", jobs, wall, cpu, len(truth), float("nan"))
+        )
+    for jobs in (1, 2):
+        out = work / f"det_folder{jobs}.yaml"
+        wall, cpu = run_cli(folder, board_yaml, out, jobs, ["--configuration", "eye_in_hand"])
+        found = _found(read_artefact(out, "detections")["frames"])
+        rows.append((f"{FOLDER_CLI} -j {jobs}", jobs, wall, cpu, *corner_error(found, truth)))
     for jobs in (1, 2):
         out = work / f"det{jobs}.yaml"
         wall, cpu = run_cli(rec, board_yaml, out, jobs)
         frames = read_artefact(out, "detections")["frames"]
-        found = [
-            (np.asarray(f["corners_px"]), np.asarray(f["point_ids"])) if f["status"] == "ok" else None
-            for f in frames
-        ]
+        found = _found(frames)
         rows.append(
             (
                 f"handeye detect -j {jobs} (CLI, start-up included)",
@@ -247,6 +355,14 @@ def _measure(rec: Path, board, board_yaml: Path, work: Path, truth, best_order, 
             for f in frames:
                 finders[f.get("finder", "-")] = finders.get(f.get("finder", "-"), 0) + 1
     return rows
+
+
+def _found(frames: list[dict]) -> list:
+    """(corners, ids) per detections frame, None where the board was not found."""
+    return [
+        (np.asarray(f["corners_px"]), np.asarray(f["point_ids"])) if f["status"] == "ok" else None
+        for f in frames
+    ]
 
 
 def _keep_least(best: list, new: list) -> list:
@@ -295,7 +411,9 @@ def main() -> None:
         rows: list[tuple] = []
         finders: dict[str, int] = {}
         for _ in range(args.repeat):
-            rows = _keep_least(rows, _measure(rec, board, board_yaml, work, truth, best_order, finders))
+            rows = _keep_least(
+                rows, _measure(rec, truth_path, board, board_yaml, work, truth, best_order, finders)
+            )
     n = args.n
     if not counted:
         rows = [
@@ -308,18 +426,21 @@ def main() -> None:
     print("| what | wall (s) | frames/s | CPU (s) | frames per CPU-s | found | corner RMS vs truth (px) |")
     print("|---|---|---|---|---|---|---|")
     for name, _, wall, cpu, n_found, err in rows:
+        err_text = "-" if err != err else f"{err:.4f}"  # the lab script's corners are not kept
         print(
-            f"| {name} | {wall:.2f} | {n / wall:.1f} | {cpu:.2f} | {n / cpu:.1f} | {n_found}/{n} | {err:.4f} |"
+            f"| {name} | {wall:.2f} | {n / wall:.1f} | {cpu:.2f} | {n / cpu:.1f} | {n_found}/{n} | {err_text} |"
         )
     bare = {jobs: (wall, cpu) for name, jobs, wall, cpu, *_ in rows if name.startswith("bare")}
+    lab = {jobs: (wall, cpu) for name, jobs, wall, cpu, *_ in rows if name.startswith(LAB)}
     print()
     for name, jobs, wall, cpu, *_ in rows:
-        if name.startswith("bare"):
+        if name.startswith(("bare", LAB)):
             continue
-        base_wall, base_cpu = bare[jobs]
+        base_wall, base_cpu = (lab if name.startswith(FOLDER_CLI) else bare)[jobs]
+        against = "lab script" if name.startswith(FOLDER_CLI) else "bare loop"
         print(
-            f"- {name}: {base_cpu / cpu:.2f}x the bare loop's throughput per CPU-second, "
-            f"{base_wall / wall:.2f}x by wall clock (bare loop on {jobs} process{'es' if jobs > 1 else ''})"
+            f"- {name}: {base_cpu / cpu:.2f}x the {against}'s throughput per CPU-second, "
+            f"{base_wall / wall:.2f}x by wall clock ({against} on {jobs} process{'es' if jobs > 1 else ''})"
         )
     by_name = {name: (wall, cpu) for name, _, wall, cpu, *_ in rows}
     j1, j2 = (

@@ -54,18 +54,24 @@ def time_solve_and_evaluate(
 ) -> tuple[float, float, str]:
     """Wall time (s) of `solve` (defaults, or ``refine``), of `evaluate` with defaults on its calibration,
     and the solver the calibration records."""
+    from handeye_cli.io.views import PoseSet
     from handeye_cli.stages import evaluate as ev_stage
     from handeye_cli.stages import evaluate_report
     from handeye_cli.stages import solve as solve_stage
     from handeye_cli.stages.evaluate_plot import summary_png
 
     options = solve_stage.SolveOptions(refine=refine)
-    calib, t_solve = _timed(lambda: solve_stage.run(doc, source="poses", options=options, provenance={}))
+    solved, t_solve = _timed(
+        lambda: solve_stage.run(PoseSet.from_doc(doc, "poses"), options=options, provenance={})
+    )
+    calib = solved.to_dict()
     calib["provenance"] = {"parameters": {} if refine is None else {"refine": refine}}
 
     def evaluate():
+        from handeye_cli.io.views import Calibration, PoseSet
+
         result = ev_stage.run(
-            calib, doc, names={"calibration": "calib", "poses": "poses"},
+            Calibration.from_doc(calib, "calib"), PoseSet.from_doc(doc, "poses"),
             options=ev_stage.EvaluateOptions(refit=refit), provenance={}, plots=("summary.png",),
         )  # fmt: skip
         evaluate_report.markdown(result.report, {})

@@ -64,9 +64,39 @@ def bench_intrinsics(n_views_list=(20, 100), repeat: int = 5) -> None:
         )
 
 
-if __name__ == "__main__":  # python bench/bench_intrinsics.py: the repository root for ``tests``
+def bench_thin_prism_sigma(
+    seeds=(200, 201, 202), methods=("linearised", "parametric_bootstrap", "profile")
+) -> None:
+    """CPU seconds of one thin_prism calibration (20 views, 1400 corners) per 1-sigma method, per seed,
+    with the projection NEES / dof each gives (the test's central field; docs/intrinsics.md)."""
+    import cv2
+
+    from handeye_cli.core.intrinsics import IntrinsicsOptions, calibrate, projection_nees
+    from tests.core.test_intrinsics import H, W, central_rays, synth_views
+
+    cv2.setNumThreads(1)
+    print("| seed | " + " | ".join(f"{m} CPU [s] | NEES/dof" for m in methods) + " |")
+    print("|---" * (1 + 2 * len(methods)) + "|")
+    for seed in seeds:
+        views, truth = synth_views("thin_prism", seed)
+        cells = []
+        for m in methods:
+            c0 = time.process_time()
+            res = calibrate(
+                views, W, H, IntrinsicsOptions(model="thin_prism", drop_outliers=False, sigma_method=m)
+            )
+            cpu = time.process_time() - c0
+            e, dof = projection_nees(res, truth, central_rays("thin_prism"))
+            cells += [f"{cpu:.2f}", f"{e / dof:.2f}"]
+        print(f"| {seed} | " + " | ".join(cells) + " |", flush=True)
+
+
+if __name__ == "__main__":  # python bench/bench_intrinsics.py [thin_prism]: the repository root for ``tests``
     import sys
     from pathlib import Path
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    bench_intrinsics()
+    if sys.argv[1:] == ["thin_prism"]:
+        bench_thin_prism_sigma()
+    else:
+        bench_intrinsics()

@@ -80,7 +80,7 @@ def bench_cli(n: int) -> None:
 ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def bench_large(sizes=(1_000, 10_000, 100_000), cli_sizes=(100_000,)) -> None:
+def bench_large(sizes=(1_000, 10_000, 100_000), cli_sizes=(20, 100_000)) -> None:
     import os
 
     print("## solve and its default refinement in process, large noise-free pose sets, one process each\n")

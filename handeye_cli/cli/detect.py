@@ -174,7 +174,7 @@ def detect(
         )
         prov = make_provenance(argv, params, inputs)
         with _progress(quiet) as advance:
-            doc = stage.run(
+            detections = stage.run(
                 rec,
                 board_spec,
                 options=options,
@@ -186,8 +186,8 @@ def detect(
                 progress=advance,
             )
         # built by the stage from checked inputs; tests/cli/test_detect*.py validate its outputs
-        write_artefact(output, doc, check=False)
-        log(stage.summary(doc), quiet)
+        write_artefact(output, detections.to_dict(), check=False)
+        log(stage.summary(detections), quiet)
 
 
 def _detector_config(path: Path | None, inputs: dict):

@@ -120,6 +120,7 @@ def evaluate(
         from handeye_cli.io.artefact import all_or_nothing, make_provenance, read_artefact
         from handeye_cli.io.plots import PLOTS
         from handeye_cli.io.posepairs import PairOptions, read_poses
+        from handeye_cli.io.views import Calibration, PoseSet
         from handeye_cli.stages import evaluate as stage
         from handeye_cli.stages import evaluate_report as text
         from handeye_cli.stages.evaluate_plot import SUMMARY_PLOT
@@ -146,11 +147,9 @@ def evaluate(
         argv, params = invocation(ctx, "evaluate")
         inputs = {str(p): p for p in (calibration, poses, ground_truth) if p is not None}
         prov = make_provenance(argv, params, inputs)
-        calib = read_artefact(calibration, "calibration")
+        calib = Calibration.from_doc(read_artefact(calibration, "calibration"), calibration.name)
         # a CSV table does not say its configuration: the calibration's is the one meant, unless given
-        cfg = configuration or (
-            Configuration(calib["configuration"]) if poses.suffix.lower() == ".csv" else None
-        )
+        cfg = configuration or (calib.configuration if poses.suffix.lower() == ".csv" else None)
         doc = read_poses(
             poses,
             provenance=prov,
@@ -158,16 +157,15 @@ def evaluate(
             options=PairOptions.from_params(ctx.params),
             log=lambda message: log(message, quiet),
         )
+        pose_set = PoseSet.from_doc(doc, poses.name)
         clock.lap("read the inputs")
         truth = None if ground_truth is None else read_artefact(ground_truth, "ground_truth")
-        names = {"calibration": calibration.name, "poses": poses.name}
-        if ground_truth is not None:
-            names["ground_truth"] = ground_truth.name
         prefix = "report" if to_stdout else output.stem
         drawn = [SUMMARY_PLOT] + [k for k in PLOTS if all_plots and (poses_curve or k != "convergence")]
         plot_names = {} if plot_dir is None else {k: f"{prefix}_{k}.png" for k in drawn}
         result = stage.run(
-            calib, doc, names=names, options=options, provenance=prov, ground_truth=truth,
+            calib, pose_set, options=options, provenance=prov, ground_truth=truth,
+            ground_truth_name=None if ground_truth is None else ground_truth.name,
             plots=tuple(plot_names.values()),
         )  # fmt: skip
         clock.lap("measured, cross-validated and compared")

@@ -108,6 +108,7 @@ def filter_(
     with stage_errors("filter"):
         from handeye_cli.io.artefact import make_provenance, write_artefact
         from handeye_cli.io.posepairs import PairOptions, read_poses
+        from handeye_cli.io.views import Detections, PoseSet
         from handeye_cli.stages import filter as stage
 
         check_command(ctx, inputs=[detections, camera_poses], outputs=[output])
@@ -134,6 +135,9 @@ def filter_(
             dof=dof,
             seed=seed,
         )
-        poses = stage.run(doc, source=str(detections), options=options, provenance=prov)
-        write_artefact(output, poses)
+        view = (Detections if doc["schema"].startswith("handeye/detections/") else PoseSet).from_doc(
+            doc, str(detections)
+        )
+        poses = stage.run(view, options=options, provenance=prov)
+        write_artefact(output, poses.to_dict())
         log(stage.summary(poses), quiet)

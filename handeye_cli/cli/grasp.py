@@ -91,11 +91,12 @@ def grasp(
     """
     with stage_errors("grasp"):
         from handeye_cli.io.artefact import make_provenance, read_artefact, write_artefact
+        from handeye_cli.io.views import Calibration
         from handeye_cli.stages import grasp as stage
 
         check_command(ctx, inputs=[calibration, objects, current_pose, workspace], outputs=[output])
         check_output_path(output)
-        calib_doc = read_artefact(calibration, "calibration")
+        calib_view = Calibration.from_doc(read_artefact(calibration, "calibration"), str(calibration))
         objects_doc = read_artefact(objects, "objects")
         ws = (
             stage.workspace_from_doc(_read_mapping(workspace), str(workspace))
@@ -121,9 +122,8 @@ def grasp(
             max_distance_m=max_distance_m or None,
         )
         doc = stage.run(
-            calib_doc,
+            calib_view,
             objects_doc,
-            calib_source=str(calibration),
             objects_source=str(objects),
             options=options,
             provenance=prov,

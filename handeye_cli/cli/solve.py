@@ -210,9 +210,9 @@ def solve(
             options=PairOptions.from_params(ctx.params),
             log=lambda message: log(message, quiet),
         )
-        arrays = None  # the pose set's arrays, decoded once for the check and the solve
+        pose_set = stage.pose_arrays(doc, str(poses))  # its view, decoded once for the check and the solve
         if convention_check and doc.get("provenance") is prov:  # a pose-pair table, not checked by filter
-            arrays = stage.check_conventions(doc, str(poses), dof, pairs.value)
+            stage.check_conventions(pose_set, dof, pairs.value)
         options = stage.SolveOptions(
             solver=solver.value,
             dof=dof,
@@ -235,8 +235,9 @@ def solve(
             systematic=systematic.value,
             estimate_noise=estimate_noise,
         )
-        calib = stage.run(doc, source=str(poses), options=options, provenance=prov, arrays=arrays)
-        stage.check_distances(calib, str(poses), max_distance_m)
+        calibration = stage.run(pose_set, options=options, provenance=prov)
+        stage.check_distances(calibration, max_distance_m)
+        calib = calibration.to_dict()
         with all_or_nothing() as batch:  # the calibration and its launch file land together, or neither
             batch.write_artefact(output, calib)
             if export is Export.ros:

@@ -11,8 +11,9 @@ OpenCV estimates (``cv2.calibrateCamera`` for the pinhole models, ``cv2.fisheye.
 * the 1-sigma of every parameter: the Gauss-Newton covariance of the intrinsics, with the view
   poses eliminated by their Schur complement, scaled by the corner noise estimated from the
   residuals (``sigma^2 = SSE / (2 N - n_parameters)``); for ``thin_prism``, whose likelihood has a
-  long flat valley along a tilt of the camera frame, the profile likelihood's second moment along
-  the weakest directions instead (``intrinsics_profile.py``; ``SIGMA_AUTO``).
+  long flat valley along a tilt of the camera frame, at least the spread of a parametric bootstrap
+  of cold refits (``intrinsics_resample.py``; ``SIGMA_AUTO``), or on request the profile likelihood
+  along the weakest directions (``intrinsics_profile.py``).
 
 Numpy in, numpy out; OpenCV and SciPy are imported inside the functions. Pixels with centres at
 integers (``camera.py``), metres.
@@ -39,9 +40,9 @@ MODELS = tuple(COEFF_NAMES)
 OUTLIER_Z = 3.5
 MAD_TO_SIGMA = 1.4826  # MAD of a Gaussian times this is its standard deviation
 MIN_VIEWS = 3
-SIGMA_METHODS = ("linearised", "profile", "jackknife", "bootstrap")
+SIGMA_METHODS = ("linearised", "parametric_bootstrap", "profile", "jackknife", "bootstrap")
 #: Models whose linearised sigma is optimistic, and the method "auto" gives them (docs/intrinsics.md).
-SIGMA_AUTO = {"thin_prism": "profile"}
+SIGMA_AUTO = {"thin_prism": "parametric_bootstrap"}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -110,6 +111,7 @@ class IntrinsicsResult:
     sigma_method: str = "linearised"  # how cov was obtained (intrinsics_resample.py)
     cov_linearised: np.ndarray | None = None  # the Gauss-Newton covariance, when cov is another
     profiles: list[Any] = field(default_factory=list)  # intrinsics_profile.Profile per profiled direction
+    n_replicates: int = 0  # resampled calibrations behind cov (intrinsics_resample.py)
 
     @property
     def params(self) -> np.ndarray:

@@ -98,7 +98,9 @@ def check_rotation(R: np.ndarray, name: str = "R") -> np.ndarray:
     # vectorised checks (100,000 poses in milliseconds); the first offender is named
     finite = np.all(np.isfinite(flat), axis=(-2, -1))
     err_flat = np.where(finite, orthonormality_error(np.where(finite[:, None, None], flat, 0.0)), np.inf)
-    det = np.linalg.det(np.where(finite[:, None, None], flat, np.eye(3)))
+    safe = np.where(finite[:, None, None], flat, np.eye(3))
+    # its sign only (a reflection has det -1): the triple product, without an LU factorisation per pose
+    det = np.einsum("ni,ni->n", safe[:, 0], np.cross(safe[:, 1], safe[:, 2]))
     bad = ~finite | (err_flat > ORTHO_REFUSE_TOL) | (det < 0)
     if np.any(bad):
         i = int(np.argmax(bad))
@@ -110,7 +112,7 @@ def check_rotation(R: np.ndarray, name: str = "R") -> np.ndarray:
                 f"{where}: rotation not orthonormal (|R^T R - I| = {err_flat[i]:.1e}); angles in degrees?"
             )
         raise InputError(f"{where}: rotation is a reflection (det < 0)")
-    err_all = orthonormality_error(R)
+    err_all = err_flat.reshape(R.shape[:-2])  # every rotation finite here: the errors computed above
     if np.all(err_all <= 1e-12):
         return R.copy()
     return np.where((err_all > 0)[..., None, None], project_to_SO3(R), R)

@@ -22,6 +22,7 @@ import numpy as np
 from handeye_cli.errors import InputError
 from handeye_cli.io import pairs_formats as fmt
 from handeye_cli.io.pairs_conventions import check_cov, convert, find_configuration, length_scale
+from handeye_cli.io.posepairs_frames import _frames, gc_paused, pose_set_view  # noqa: F401 (re-exported)
 from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict, schema_id
 
 CSV_QUAT_COLUMNS = [
@@ -168,38 +169,6 @@ def build_poseset(raw, P, cov_P, C, cov_C, notes, source, provenance, configurat
         for note in notes[1:]:
             log(f"  {note}")
     return out
-
-
-def _poses_as_dicts(T: np.ndarray) -> list[dict]:
-    """``pose_to_dict`` of every transform of a stack, converted in one go (100,000 poses in a second)."""
-    from handeye_cli.core.se3 import quat_xyzw_from_matrix
-
-    t = T[:, :3, 3].tolist()
-    q = quat_xyzw_from_matrix(T[:, :3, :3]).tolist()
-    return [{"translation_m": a, "quat_xyzw": b} for a, b in zip(t, q, strict=True)]
-
-
-def _frames(raw: fmt.RawPairs, P, cov_P, C, cov_C) -> list[dict]:
-    """The pose set's frames: index, stamp, robot pose and the cam0 observation (covariances carried)."""
-    indices = raw.indices if raw.indices is not None else list(range(len(P)))
-    robot, camera = _poses_as_dicts(P), _poses_as_dicts(C)
-    frames = []
-    for k in range(len(P)):
-        frame: dict = {"index": int(indices[k])}
-        stamp = raw.stamps_s[k] if k < len(raw.stamps_s) else None
-        if raw.stamps_ns is not None:
-            frame["stamp_ns"] = int(raw.stamps_ns[k])
-        elif stamp is not None:
-            frame["stamp_ns"] = int(round(float(stamp) * 1e9))
-        frame["base_T_flange"] = robot[k]
-        if cov_P is not None and cov_P[k] is not None:
-            frame["cov_base_T_flange"] = cov_P[k].tolist()
-        obs: dict = {"camera_id": "cam0", "cam_T_target": camera[k]}
-        if cov_C is not None and cov_C[k] is not None:
-            obs["cov_cam_T_target"] = cov_C[k].tolist()
-        frame["observations"] = [obs]
-        frames.append(frame)
-    return frames
 
 
 def raw_from_table(doc: dict, source: str) -> fmt.RawPairs:

@@ -7,8 +7,8 @@ place: poses as (4, 4) arrays in metres, corners in pixels, the rig's
 (``raw``), so writing it again gives the same bytes; the arrays inside are
 read-only.
 
-* :class:`Rig`: the cameras of an artefact and their poses in the reference camera cam0.
-* :class:`CornerViews`: the board corners each camera saw, per frame, with their board points.
+* :class:`Rig`: the cameras of an artefact and their poses in the reference camera cam0, and
+  :class:`CornerViews`: the board corners each camera saw, per frame (:mod:`handeye_cli.io.views_rig`).
 * :class:`PoseSet`: a pose set's robot and cam0 board poses (``schemas/poseset.v1.json``).
 * :class:`Calibration`: a calibration's X and Y, its rig and X's uncertainty.
 * :class:`Detections`: a detections artefact's entries, per frame, and its rig.
@@ -18,7 +18,7 @@ Errors are :class:`~handeye_cli.errors.InputError`, one line naming the file and
 
 from __future__ import annotations
 
-import copy
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -26,8 +26,17 @@ from types import MappingProxyType
 
 import numpy as np
 
-from handeye_cli.core.camera import CameraModel
 from handeye_cli.errors import InputError
+from handeye_cli.io.views_rig import (  # noqa: F401 (CornerView, camera_from_dict re-exported)
+    REFERENCE,
+    CornerView,
+    CornerViews,
+    Rig,
+    camera_from_dict,
+    finite_array,
+    plain_copy,
+    read_only,
+)
 from handeye_cli.model import Configuration, pose_from_dict
 
 #: The transforms each configuration solves for, as artefact keys: (X, Y).
@@ -35,185 +44,6 @@ UNKNOWNS = {
     Configuration.eye_to_hand: ("base_T_cam", "flange_T_target"),
     Configuration.eye_in_hand: ("flange_T_cam", "base_T_target"),
 }
-#: The reference camera: its frame is the rig's, its cam0_T_cam the identity.
-REFERENCE = "cam0"
-
-
-def camera_from_dict(d: dict) -> CameraModel:
-    """Camera model from an artefact's camera entry."""
-    model = d.get("distortion_model", "none")
-    return CameraModel(
-        camera_id=d["camera_id"],
-        width_px=int(d["width_px"]),
-        height_px=int(d["height_px"]),
-        K=np.asarray(d["K"], dtype=float),
-        dist=np.asarray(d.get("dist", []), dtype=float),
-        distortion_model=model,
-    )
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a.setflags(write=False)
-    return a
-
-
-def _matrix(value: object, shape: tuple[int, ...], name: str) -> np.ndarray:
-    """Finite numbers of the given shape, or InputError naming ``name``."""
-    try:
-        m = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"{name}: expected numbers of shape {shape}") from err
-    if m.shape != shape or not np.all(np.isfinite(m)):
-        raise InputError(f"{name}: expected finite numbers of shape {shape}, got shape {m.shape}")
-    return m
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class Rig:
-    """The cameras of an artefact (``cameras``) and each one's pose in cam0.
-
-    ``cam0_T_cam`` holds cam0 (the identity, whatever its entry says) and every
-    other camera whose entry carries a ``cam0_T_cam``; :attr:`missing` names
-    the others. Entries need not hold intrinsics (a manifest's rig may not):
-    :meth:`model` decodes them when asked.
-    """
-
-    source: str
-    entries: tuple[dict, ...]  # the camera entries as stored
-    cam0_T_cam: Mapping[str, np.ndarray]  # camera_id -> (4, 4) camera in cam0, m
-
-    @classmethod
-    def from_cameras(cls, cameras: list[dict] | None, source: str) -> Rig:
-        """The rig of an artefact's ``cameras`` list; ``source`` names the file in the messages.
-
-        Raises
-        ------
-        InputError
-            A camera id given twice, or a ``cam0_T_cam`` that is not a rigid transform.
-        """
-        entries = tuple(cameras or ())
-        poses: dict[str, np.ndarray] = {}
-        seen: set[str] = set()
-        for k, c in enumerate(entries):
-            cid = c["camera_id"]
-            if cid in seen:
-                raise InputError(f"{source}: cameras[{k}]: camera_id {cid} given twice")
-            seen.add(cid)
-            if cid == REFERENCE:
-                poses[cid] = _frozen(np.eye(4))
-            elif "cam0_T_cam" in c:
-                poses[cid] = _frozen(pose_from_dict(c["cam0_T_cam"], f"{source}: cameras[{k}].cam0_T_cam"))
-        poses.setdefault(REFERENCE, _frozen(np.eye(4)))  # the reference frame, even without an entry
-        return cls(source=source, entries=entries, cam0_T_cam=MappingProxyType(poses))
-
-    @property
-    def camera_ids(self) -> tuple[str, ...]:
-        return tuple(c["camera_id"] for c in self.entries)
-
-    @property
-    def missing(self) -> tuple[str, ...]:
-        """Cameras with an entry but no ``cam0_T_cam``."""
-        return tuple(cid for cid in self.camera_ids if cid not in self.cam0_T_cam)
-
-    def entry(self, camera_id: str) -> dict | None:
-        return next((c for c in self.entries if c["camera_id"] == camera_id), None)
-
-    def pose(self, camera_id: str) -> np.ndarray | None:
-        """``cam0_T_cam`` of the camera, or None when the rig does not know it."""
-        return self.cam0_T_cam.get(camera_id)
-
-    def poses_in_order(self) -> list[np.ndarray | None]:
-        """``cam0_T_cam`` of each entry, in the order of ``cameras`` (None where unknown)."""
-        return [self.pose(cid) for cid in self.camera_ids]
-
-    def model(self, camera_id: str) -> CameraModel:
-        """The camera's intrinsics (InputError when its entry has none)."""
-        if camera_id not in self.models:
-            raise InputError(f"{self.source}: cameras: no intrinsics for {camera_id}")
-        return self.models[camera_id]
-
-    @cached_property
-    def models(self) -> Mapping[str, CameraModel]:
-        """The intrinsics of every entry that has them, by camera id."""
-        return MappingProxyType({c["camera_id"]: camera_from_dict(c) for c in self.entries if "K" in c})
-
-    def require_complete(self, hint: str) -> None:
-        """InputError naming the cameras without ``cam0_T_cam``, and ``hint`` (what to pass)."""
-        if self.missing:
-            raise InputError(f"{self.source}: cameras {', '.join(self.missing)} have no cam0_T_cam; {hint}")
-
-    def require_ordered(self) -> None:
-        """InputError unless the cameras are ``cam0 ... camK`` in order, each after cam0 with its pose."""
-        for k, cid in enumerate(self.camera_ids):
-            if cid != f"cam{k}":
-                raise InputError(f"{self.source}: cameras[{k}]: expected camera_id cam{k}, got {cid}")
-            if cid not in self.cam0_T_cam:
-                raise InputError(
-                    f"{self.source}: cameras[{k}]: a second camera needs cam0_T_cam (its pose in cam0)"
-                )
-
-    def to_dicts(self) -> list[dict]:
-        """The camera entries as stored (a copy)."""
-        return copy.deepcopy(list(self.entries))
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class CornerView:
-    """One camera's corners in one frame: row k of ``corners_px`` is board point ``point_ids[k]``."""
-
-    camera_id: str
-    corners_px: np.ndarray  # (N, 2) detected corners, distorted image, px
-    point_ids: np.ndarray  # (N,) int, indices into the board's object points
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class CornerViews:
-    """The corners of every observation that carries them, per frame index, in observation order."""
-
-    source: str
-    object_points_m: np.ndarray  # (M, 3) board points in the target frame, m
-    frames: Mapping[int, tuple[CornerView, ...]]  # frame index -> its corner views
-
-    @classmethod
-    def from_doc(cls, doc: dict, source: str) -> CornerViews:
-        """The corners of a pose set (``object_points_m`` and each observation's corners).
-
-        Without ``object_points_m`` there is nothing to project the corners from: no views.
-
-        Raises
-        ------
-        InputError
-            Corners and point ids of different lengths or shapes, or a point id out of range.
-        """
-        points = doc.get("object_points_m")
-        if not points:
-            return cls(source=source, object_points_m=_frozen(np.zeros((0, 3))), frames=MappingProxyType({}))
-        pts = _frozen(_matrix(points, (len(points), 3), f"{source}: object_points_m"))
-        frames: dict[int, tuple[CornerView, ...]] = {}
-        for f in doc["frames"]:
-            index = int(f["index"])
-            row = []
-            for o in f["observations"]:
-                if "corners_px" in o and "point_ids" in o:
-                    row.append(_corner_view(o, pts, f"{source}: frames[{index}]"))
-            frames[index] = tuple(row)
-        return cls(source=source, object_points_m=pts, frames=MappingProxyType(frames))
-
-    def of(self, index: int) -> tuple[CornerView, ...]:
-        """The corner views of frame ``index`` (none if the frame has none)."""
-        return self.frames.get(index, ())
-
-
-def _corner_view(o: dict, points: np.ndarray, where: str) -> CornerView:
-    ids = np.asarray(o["point_ids"])
-    n = ids.shape[0] if ids.ndim == 1 else -1
-    if n < 0 or (ids.size and not np.issubdtype(ids.dtype, np.integer)):
-        raise InputError(f"{where}: {o['camera_id']}: point_ids: expected a list of integers")
-    corners = _matrix(o["corners_px"], (n, 2), f"{where}: {o['camera_id']}: corners_px (one per point id)")
-    ids = ids.astype(int)
-    if ids.size and (ids.min() < 0 or ids.max() >= len(points)):
-        raise InputError(f"{where}: point id out of range of object_points_m ({len(points)} points)")
-    return CornerView(camera_id=o["camera_id"], corners_px=_frozen(corners), point_ids=_frozen(ids))
 
 
 def _poses_at_once(values: list) -> np.ndarray | None:
@@ -242,7 +72,7 @@ class PoseSet:
     """
 
     source: str
-    raw: Mapping
+    raw: dict  # the artefact as read (never changed: a stage copies what it changes)
     configuration: Configuration
     dof: int | None
     indices: list[int]  # frame indices of the pose set
@@ -261,7 +91,7 @@ class PoseSet:
         """
         frames, cams = [], []
         for f in doc["frames"]:
-            obs = next((o for o in f["observations"] if o["camera_id"] == REFERENCE), None)
+            obs = _reference_observation(f)
             if obs is not None:
                 frames.append(f)
                 cams.append(obs)
@@ -282,18 +112,15 @@ class PoseSet:
                     for f, o in zip(frames, cams, strict=True)
                 ]
             )
-        cov = [o.get("cov_cam_T_target") for o in cams]
-        covariance = None
-        if all(c is not None for c in cov):
-            covariance = _frozen(_matrix(cov, (len(cov), 6, 6), f"{source}: cov_cam_T_target"))
+        covariance = _covariances(cams, source)
         return cls(
             source=source,
             raw=doc,
             configuration=Configuration(doc["configuration"]),
             dof=doc.get("dof"),
             indices=[int(f["index"]) for f in frames],
-            base_T_flange=_frozen(P),
-            cam_T_target=_frozen(C),
+            base_T_flange=read_only(P),
+            cam_T_target=read_only(C),
             cov_cam_T_target=covariance,
         )
 
@@ -303,19 +130,124 @@ class PoseSet:
 
     @cached_property
     def corners(self) -> CornerViews:
-        return CornerViews.from_doc(dict(self.raw), self.source)
+        return CornerViews.from_doc(self.raw, self.source)
+
+    @cached_property
+    def reference(self) -> Mapping[str, np.ndarray]:
+        """The known X and Y the pose set's ``reference`` gives (those of its configuration), by key."""
+        found = self.raw.get("reference") or {}
+        poses = {
+            k: read_only(pose_from_dict(found[k], f"{self.source}: reference.{k}"))
+            for k in UNKNOWNS[self.configuration]
+            if k in found
+        }
+        return MappingProxyType(poses)
+
+    def subset(self, positions) -> PoseSet:
+        """The pose set of the frames at ``positions`` (of :attr:`indices`), in this pose set's order.
+
+        Its arrays are slices of these; its dict holds only those frames, all else as it was; the rig,
+        corners and reference are this pose set's (decoded once for every subset).
+        """
+        keep = np.unique(np.asarray(positions, dtype=int))
+        frames = [self.frames[k] for k in keep.tolist()]
+        cov = None if self.cov_cam_T_target is None else read_only(self.cov_cam_T_target[keep])
+        if cov is None:  # not every frame has one; the subset's frames may
+            cov = _covariances([_reference_observation(f) for f in frames], self.source)
+        return self._derived({**self.raw, "frames": frames}, keep, cov, share=_SHARED)
+
+    def without(self, *keys: str) -> PoseSet:
+        """The same pose set with top-level entries ``keys`` left out of its dict (e.g. ``constraints``)."""
+        kept = ("configuration", "frames", "cameras", "object_points_m")
+        if any(k in kept for k in keys):
+            raise ValueError(f"a pose set without {', '.join(k for k in keys if k in kept)} is another one")
+        raw = {k: v for k, v in self.raw.items() if k not in keys}
+        share = tuple(name for name in _SHARED if name not in keys)  # "reference" is both
+        return self._derived(raw, None, self.cov_cam_T_target, share=share)
+
+    def with_document(self, doc: dict, order) -> PoseSet:
+        """These poses, at ``order`` (positions of :attr:`indices`), as the pose set ``doc`` without
+        decoding it again: ``doc``'s frames must be those frames in that order (its rig and corners
+        are decoded from ``doc`` on first use).
+
+        Raises
+        ------
+        ValueError
+            ``doc`` is not that pose set (a programming error, not bad input).
+        """
+        order = np.asarray(order, dtype=int)
+        frames = doc["frames"]
+        same = Configuration(doc["configuration"]) is self.configuration and [
+            int(f["index"]) for f in frames
+        ] == [self.indices[k] for k in order.tolist()]
+        if not same or not all(_reference_observation(f) is not None for f in frames):
+            raise ValueError("with_document: the document's frames are not the pose set's in that order")
+        cov = None if self.cov_cam_T_target is None else read_only(self.cov_cam_T_target[order])
+        return self._derived(doc, order, cov, share=(), dof=doc.get("dof"))
+
+    @cached_property
+    def frames(self) -> tuple[dict, ...]:
+        """The frames of :attr:`indices` as stored (those cam0 observed), in that order."""
+        return tuple(self.raw["frames"][r] for r in self._rows)
+
+    @cached_property
+    def _rows(self) -> list[int]:
+        """Where each frame of :attr:`indices` is in ``raw["frames"]``."""
+        return [r for r, f in enumerate(self.raw["frames"]) if _reference_observation(f) is not None]
+
+    def _derived(
+        self, raw: dict, positions: np.ndarray | None, cov: np.ndarray | None, *, share: tuple, **changes
+    ) -> PoseSet:
+        """A pose set of ``raw`` with these arrays (at ``positions``) and what ``share`` names decoded."""
+
+        def pick(a: np.ndarray) -> np.ndarray:
+            return a if positions is None else read_only(a[positions])
+
+        out = dataclasses.replace(
+            self,
+            raw=raw,
+            indices=self.indices if positions is None else [self.indices[k] for k in positions.tolist()],
+            base_T_flange=pick(self.base_T_flange),
+            cam_T_target=pick(self.cam_T_target),
+            cov_cam_T_target=cov,
+            **changes,
+        )
+        for name in share:  # decoded from the same entries of the dict: shared, if decoded
+            if name in self.__dict__:
+                out.__dict__[name] = self.__dict__[name]
+        return out
 
     def to_dict(self) -> dict:
         """The pose set as read (a copy): written again, the same bytes."""
-        return copy.deepcopy(dict(self.raw))
+        return plain_copy(self.raw)
+
+
+#: What a derived pose set shares with its own when the entries it comes from are the same.
+_SHARED = ("rig", "corners", "reference")
+
+
+def _reference_observation(frame: dict) -> dict | None:
+    """The frame's observation by cam0, the first if several (None: not a frame of the pose set's)."""
+    return next((o for o in frame["observations"] if o["camera_id"] == REFERENCE), None)
+
+
+def _covariances(observations: list, source: str) -> np.ndarray | None:
+    """(N, 6, 6) of every observation's ``cov_cam_T_target``, or None unless each has one."""
+    cov = [o.get("cov_cam_T_target") for o in observations]
+    if not cov or any(c is None for c in cov):
+        return None
+    return read_only(finite_array(cov, (len(cov), 6, 6), f"{source}: cov_cam_T_target"))
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class Calibration:
-    """A calibration: X and Y (None where absent), its rig, and X's 6x6 covariance if it gives one."""
+    """A calibration: X and Y (None where absent), its rig, and X's 6x6 covariance if it gives one.
+
+    The covariance is decoded on first use (`grasp` propagates it; the other stages never read it).
+    """
 
     source: str
-    raw: Mapping
+    raw: dict  # the artefact as read (never changed: a stage copies what it changes)
     configuration: Configuration
     dof: int
     solver: str
@@ -324,8 +256,6 @@ class Calibration:
     X: np.ndarray | None  # (4, 4) base_T_cam0 or flange_T_cam0, m
     Y: np.ndarray | None  # (4, 4) flange_T_target or base_T_target, m
     rig: Rig
-    covariance_X: np.ndarray | None  # (6, 6) of X's left perturbation [dr (rad), dt (m)]
-    sigma_from: str | None  # "covariance" (full) or "sigmas" (per axis, a diagonal)
     flange_z: str | None  # "up" | "down" as the calibration motion showed, if it did
 
     @classmethod
@@ -335,12 +265,11 @@ class Calibration:
         Raises
         ------
         InputError
-            A transform or uncertainty entry of the wrong form (named).
+            A transform or a camera's pose of the wrong form (named).
         """
         cfg = Configuration(doc["configuration"])
         x_key, y_key = UNKNOWNS[cfg]
         X, Y = (pose_from_dict(doc[k], f"{source}: {k}") if k in doc else None for k in (x_key, y_key))
-        covariance, sigma_from = _covariance(doc, x_key, source)
         flange_z = (doc.get("observability") or {}).get("flange_z")
         return cls(
             source=source,
@@ -350,13 +279,27 @@ class Calibration:
             solver=str(doc["solver"]),
             x_key=x_key,
             y_key=y_key,
-            X=None if X is None else _frozen(X),
-            Y=None if Y is None else _frozen(Y),
+            X=None if X is None else read_only(X),
+            Y=None if Y is None else read_only(Y),
             rig=Rig.from_cameras(doc.get("cameras"), source),
-            covariance_X=None if covariance is None else _frozen(covariance),
-            sigma_from=sigma_from,
             flange_z=flange_z if flange_z in ("up", "down") else None,
         )
+
+    @cached_property
+    def _uncertainty(self) -> tuple[np.ndarray | None, str | None]:
+        covariance, sigma_from = _covariance(self.raw, self.x_key, self.source)
+        return (None if covariance is None else read_only(covariance)), sigma_from
+
+    @property
+    def covariance_X(self) -> np.ndarray | None:
+        """(6, 6) of X's left perturbation [dr (rad), dt (m)]: given, or diagonal from per-axis 1-sigma;
+        None without either. InputError: an ``uncertainty.transforms`` entry of the wrong form (named)."""
+        return self._uncertainty[0]
+
+    @property
+    def sigma_from(self) -> str | None:
+        """Where :attr:`covariance_X` comes from: ``covariance`` (full) or ``sigmas`` (per axis, a diagonal)."""
+        return self._uncertainty[1]
 
     def unknowns(self) -> tuple[np.ndarray, np.ndarray]:
         """(X, Y), or InputError naming the one missing."""
@@ -369,7 +312,7 @@ class Calibration:
 
     def to_dict(self) -> dict:
         """The calibration as read (a copy): written again, the same bytes."""
-        return copy.deepcopy(dict(self.raw))
+        return plain_copy(self.raw)
 
 
 def _covariance(doc: dict, x_key: str, source: str) -> tuple[np.ndarray | None, str | None]:
@@ -380,10 +323,13 @@ def _covariance(doc: dict, x_key: str, source: str) -> tuple[np.ndarray | None, 
             continue
         where = f"{source}: uncertainty.transforms[{k}]"
         if "covariance" in t:
-            covariance, sigma_from = _matrix(t["covariance"], (6, 6), f"{where}.covariance"), "covariance"
+            covariance, sigma_from = (
+                finite_array(t["covariance"], (6, 6), f"{where}.covariance"),
+                "covariance",
+            )
         elif "rot_sigma_deg" in t and "trans_sigma_mm" in t:
-            rot = np.deg2rad(_matrix(t["rot_sigma_deg"], (3,), f"{where}.rot_sigma_deg"))
-            trans = _matrix(t["trans_sigma_mm"], (3,), f"{where}.trans_sigma_mm") / 1e3
+            rot = np.deg2rad(finite_array(t["rot_sigma_deg"], (3,), f"{where}.rot_sigma_deg"))
+            trans = finite_array(t["trans_sigma_mm"], (3,), f"{where}.trans_sigma_mm") / 1e3
             covariance, sigma_from = np.diag(np.square(np.concatenate([rot, trans]))), "sigmas"
     return covariance, sigma_from
 
@@ -394,7 +340,7 @@ class Detections:
     entry of a camera in a frame wins, as `filter` has always grouped them)."""
 
     source: str
-    raw: Mapping
+    raw: dict  # the artefact as read (never changed: a stage copies what it changes)
     configuration: Configuration
     rig: Rig
     by_frame: Mapping[int, Mapping[str, dict]]  # frame index -> camera_id -> entry (as stored)
@@ -421,4 +367,4 @@ class Detections:
 
     def to_dict(self) -> dict:
         """The detections as read (a copy): written again, the same bytes."""
-        return copy.deepcopy(dict(self.raw))
+        return plain_copy(self.raw)

@@ -54,6 +54,8 @@ OUTPUT_OF = {
     "evaluate": "report.yaml",
 }
 RECORD = ".batch.yaml"
+#: The record's copy of the session's X (4 x 4, m), with the summary columns it was written with.
+RECORD_X = "X_matrix"
 #: Options batch gives a stage unless the pipeline says otherwise: an archive wants the numbers, not
 #: three PNG plots and a Markdown page per session (set them to false in the pipeline to get them).
 BATCH_DEFAULTS = {"evaluate": {"no-plots": True, "no-markdown": True, "poses-curve": False}}
@@ -298,6 +300,8 @@ def write_session(out_dir: Path, result: dict) -> None:
     for name, data in sorted(result["files"].items()):
         atomic_write_bytes(out_dir / name, data)
     row = {k: v for k, v in result["row"].items() if k != "X"}
+    if "X" in result["row"]:  # so that a re-run need not decode the calibration again
+        row[RECORD_X] = np.asarray(result["row"]["X"], dtype=float).tolist()
     record = {
         "input_sha256": row.get("input_sha256"),
         "parameters_sha256": row.get("parameters_sha256"),
@@ -320,6 +324,8 @@ def plan(sessions: list[Session], pipeline: Pipeline, out: Path, force: bool) ->
 
 
 def _with_X(row: dict, out_dir: Path) -> dict:
+    if isinstance(row.get(RECORD_X), list):  # the record's own copy of the calibration's columns and X
+        return {**{k: v for k, v in row.items() if k != RECORD_X}, "X": np.array(row[RECORD_X], dtype=float)}
     calib = out_dir / "calibration.yaml"
     return {**row, **_calibration_columns(calib.read_bytes())} if calib.is_file() else row
 
@@ -343,11 +349,23 @@ def run_all(
         yield from _run_pool(sessions, pipeline, jobs)
 
 
+#: Modules the pool's fork server imports before it forks the workers: the CLI and what every session runs.
+POOL_PRELOAD = (
+    "handeye_cli.stages.batch",
+    "handeye_cli.cli.app",
+    "handeye_cli.stages.solve",
+    "handeye_cli.stages.evaluate",
+    "handeye_cli.core.solve.bundle",
+)
+
+
 def _run_pool(sessions: list[Session], pipeline: Pipeline, jobs: int) -> Iterator[dict]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     context = multiprocessing.get_context("forkserver")
+    # the workers fork from a server that has imported the stages once (not each worker on its own)
+    context.set_forkserver_preload(list(POOL_PRELOAD))
     with ProcessPoolExecutor(max_workers=min(jobs, len(sessions)), mp_context=context) as pool:
         futures = [pool.submit(run_session, s, pipeline) for s in sessions]
         for future in as_completed(futures):

@@ -107,11 +107,35 @@ def summary_doc(rows: list[dict], jumps: list[dict], provenance: dict) -> dict:
     }
 
 
+#: The last drift plots drawn in this process, by what they show: a re-run (or the same archive batched
+#: again in one process, as the tests do) gets the same bytes without drawing them again (0.3 to 1 CPU s).
+_DRIFT_PNGS: dict[str, bytes] = {}
+
+
 def drift_png(rows: list[dict]) -> bytes:
     """Translation and rotation vector of each calibrated session against its date or index."""
-    from handeye_cli.io.plots import _new_figure, _styled
+    import json
 
     ordered = order_for_drift(rows)
+    shown = ("session", "date", "transform", *_DRIFT_COLUMNS)
+    key = json.dumps([[r.get(c) for c in shown] for r in ordered], default=str)
+    if key not in _DRIFT_PNGS:
+        if len(_DRIFT_PNGS) >= 4:
+            _DRIFT_PNGS.clear()
+        _DRIFT_PNGS[key] = _draw_drift(ordered)
+    return _DRIFT_PNGS[key]
+
+
+_DRIFT_COLUMNS = tuple(
+    f"{prefix}{kind}{axis}_{unit}"
+    for kind, unit in (("t", "mm"), ("r", "deg"))
+    for prefix in ("", "sigma_")
+    for axis in "xyz"
+)
+
+
+def _draw_drift(ordered: list[dict]) -> bytes:
+    from handeye_cli.io.plots import _new_figure, _styled
 
     def draw():
         fig = _new_figure((10.0, 6.5))

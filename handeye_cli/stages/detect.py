@@ -21,6 +21,7 @@ from handeye_cli.core.board import BoardSpec
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.timematch import estimate_time_offset, match_poses
 from handeye_cli.errors import InputError, UnsolvableError
+from handeye_cli.io.views import Detections
 from handeye_cli.model import pose_to_dict, schema_id
 
 
@@ -156,8 +157,13 @@ def run(
     known_cameras: list[dict] | None = None,
     robot: dict | None = None,
     progress: Callable[[int], None] | None = None,
-) -> dict:
+) -> Detections:
     """Detect the board in every image and pair it with the robot pose at its stamp.
+
+    Returns
+    -------
+    Detections
+        The detections artefact's view (``to_dict()`` to write it), named after the recording.
 
     Raises
     ------
@@ -234,7 +240,7 @@ def run(
     doc["time_offset_ms"] = offset_ns / 1e6
     doc["frames"] = frames
     doc["provenance"] = provenance
-    return doc
+    return Detections.from_doc(doc, recording.source)
 
 
 def _entries(stamps, cam_ids, results, sources, matched, moving, timing_known: bool, options) -> list[dict]:
@@ -446,11 +452,11 @@ def _offset(options: DetectOptions, stamps, cam_ids, results, robot_t, robot_P) 
     return offset
 
 
-def summary(doc: dict) -> str:
+def summary(detections: Detections) -> str:
     """Per camera: images, detected, why the others failed, reprojection RMS."""
+    doc = detections.raw
     lines = []
-    for cam in doc["cameras"]:
-        cid = cam["camera_id"]
+    for cid in detections.rig.camera_ids:
         frames = [f for f in doc["frames"] if f["camera_id"] == cid]
         ok = [f for f in frames if f["status"] == "ok"]
         reasons: dict[str, int] = {}

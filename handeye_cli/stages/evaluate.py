@@ -25,7 +25,7 @@ import numpy as np
 from handeye_cli.core import evaluate as ev
 from handeye_cli.core.solve import SOLVERS
 from handeye_cli.errors import HandeyeError, InputError
-from handeye_cli.io.views import Calibration
+from handeye_cli.io.views import Calibration, PoseSet
 from handeye_cli.model import Configuration, schema_id
 from handeye_cli.stages import evaluate_cv as cvs
 from handeye_cli.stages import solve as solve_stage
@@ -101,7 +101,7 @@ def parse_solvers(text: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(words))
 
 
-def solve_options(calibration: dict) -> solve_stage.SolveOptions:
+def solve_options(calibration: Calibration) -> solve_stage.SolveOptions:
     """The options the calibration was solved with, from its provenance (a re-run of `solve`).
 
     ``provenance.parameters`` of `handeye solve` holds every option by its
@@ -109,8 +109,8 @@ def solve_options(calibration: dict) -> solve_stage.SolveOptions:
     elsewhere) the ``solver`` field decides: ``kronecker+refine`` refines;
     a solver this tool does not have is replaced by ``kronecker``.
     """
-    params = calibration["provenance"].get("parameters") or {}
-    solver, _, suffix = str(calibration.get("solver", "")).partition("+")
+    params = calibration.raw["provenance"].get("parameters") or {}
+    solver, _, suffix = calibration.solver.partition("+")
     kw: dict = {}
     for f in dataclasses.fields(solve_stage.SolveOptions):
         key = f.name.replace("_", "-")
@@ -130,11 +130,11 @@ def solve_options(calibration: dict) -> solve_stage.SolveOptions:
 
 
 def _comparison(
-    doc: dict, data: PoseData, base: solve_stage.SolveOptions, solvers: tuple[str, ...], source: str
+    poses: PoseSet, data: PoseData, base: solve_stage.SolveOptions, solvers: tuple[str, ...]
 ) -> tuple[list[dict], list[float | None]]:
     """Each solver, with and without refinement (and vertical correction on 4-DOF), on all poses."""
-    merged, _ = solve_stage.merged_constraints(doc, base.constraints)
-    bare = {k: v for k, v in doc.items() if k != "constraints"}
+    merged, _ = solve_stage.merged_constraints(poses.raw, base.constraints)
+    bare = poses.without("constraints")
     rows: list[dict] = []
     timings: list[float | None] = []
     everything = np.arange(len(data.arrays.indices))
@@ -151,9 +151,7 @@ def _comparison(
                     row["vertical_correction"] = vc
                 start = time.perf_counter()
                 try:
-                    X, Y, calib = cvs.solve_subset(
-                        bare if vc is False else doc, data, everything, opts, source
-                    )
+                    X, Y, calib = cvs.solve_subset(bare if vc is False else poses, everything, opts)
                 except HandeyeError as err:
                     rows.append({**row, "status": "refused", "message": str(err)})
                     timings.append(None)
@@ -161,7 +159,7 @@ def _comparison(
                 timings.append(time.perf_counter() - start)
                 row["status"] = "ok"
                 row.update(summary_figures(measure(X, Y, data)))
-                ortho = calib["diagnostics"].get("raw_orthogonality")
+                ortho = calib.raw["diagnostics"].get("raw_orthogonality")
                 if ortho is not None:
                     row["raw_orthogonality"] = ortho
                 rows.append(row)
@@ -179,29 +177,23 @@ def _scene(X: np.ndarray, Y: np.ndarray, data: PoseData) -> Scene:
     )
 
 
-def _unknowns(calibration: dict, poseset: dict, names: dict[str, str]) -> tuple[np.ndarray, np.ndarray]:
+def _unknowns(cal: Calibration, poses: PoseSet) -> tuple[np.ndarray, np.ndarray]:
     """X and Y of the calibration, after checking it is for the pose set's configuration."""
-    cal = Calibration.from_doc(calibration, names["calibration"])
     cfg = cal.configuration
-    if Configuration(poseset["configuration"]) is not cfg:
+    if poses.configuration is not cfg:
         raise InputError(
-            f"{names['calibration']}: a calibration for {cfg.value}, but {names['poses']} is "
-            f"{poseset['configuration']}"
+            f"{cal.source}: a calibration for {cfg.value}, but {poses.source} is {poses.configuration.value}"
         )
-    missing = [k for k, T in ((cal.x_key, cal.X), (cal.y_key, cal.Y)) if T is None]
-    if missing:
-        raise InputError(
-            f"{names['calibration']}: {cfg.value} needs {cal.x_key} and {cal.y_key}; missing {missing[0]}"
-        )
-    return np.array(cal.X), np.array(cal.Y)
+    X, Y = cal.unknowns()
+    return np.array(X), np.array(Y)
 
 
-def _metrics(calibration: dict, data: PoseData, m: dict) -> dict:
+def _metrics(calibration: Calibration, data: PoseData, m: dict) -> dict:
     """The headline figures of the report."""
     metrics: dict = {
         "configuration": data.arrays.configuration.value,
         "dof": data.dof,
-        "solver": calibration["solver"],
+        "solver": calibration.solver,
         "n_poses": len(data.arrays.indices),
         "loop_rot_rms_deg": rms(m["loop_rot_deg"]),
         "loop_rot_max_deg": float(m["loop_rot_deg"].max()),
@@ -219,7 +211,7 @@ def _metrics(calibration: dict, data: PoseData, m: dict) -> dict:
         "rms_mm": rp.rms_mm,
         "max_mm": rp.max_mm,
     }
-    ortho = (calibration.get("diagnostics") or {}).get("raw_orthogonality")
+    ortho = (calibration.raw.get("diagnostics") or {}).get("raw_orthogonality")
     if ortho is not None:
         metrics["raw_orthogonality"] = ortho
     if "truth" in m and data.truth is not None:  # measure() gives a truth only with data.truth
@@ -227,9 +219,9 @@ def _metrics(calibration: dict, data: PoseData, m: dict) -> dict:
     return metrics
 
 
-def _per_pose(poseset: dict, data: PoseData, m: dict, held: dict[int, dict]) -> list[dict]:
+def _per_pose(poses: PoseSet, data: PoseData, m: dict, held: dict[int, dict]) -> list[dict]:
     """One row per pose, with the frame's source (image file, or topic and stamp) when the set has it."""
-    sources = {f["index"]: f["source"] for f in poseset["frames"] if "source" in f}
+    sources = {f["index"]: f["source"] for f in poses.raw["frames"] if "source" in f}
     rows = []
     for i, index in enumerate(data.arrays.indices):
         row: dict[str, object] = {"index": index}
@@ -245,30 +237,30 @@ def _per_pose(poseset: dict, data: PoseData, m: dict, held: dict[int, dict]) -> 
 
 
 def run(
-    calibration: dict,
-    poseset: dict,
+    calibration: Calibration,
+    poses: PoseSet,
     *,
-    names: dict[str, str],
     options: EvaluateOptions,
     provenance: dict,
     ground_truth: dict | None = None,
+    ground_truth_name: str | None = None,
     plots: tuple[str, ...] = (),
 ) -> Evaluation:
-    """Evaluate a validated calibration on a validated pose set.
+    """Evaluate a calibration on a pose set.
 
     Parameters
     ----------
-    calibration, poseset : dict
-        The artefacts (``poseset`` as :func:`handeye_cli.io.posepairs.read_poses` gives it).
-    names : dict
-        ``calibration`` and ``poses`` (and ``ground_truth``): the inputs' names
-        for the report and the messages.
+    calibration, poses : Calibration, PoseSet
+        The views of the inputs (the pose set as :func:`handeye_cli.io.posepairs.read_poses` gives it);
+        their sources name them in the report and the messages.
     options : EvaluateOptions
         Cross-validation, solvers to compare, seed.
     provenance : dict
         The report's provenance.
     ground_truth : dict, optional
         A ``ground_truth`` artefact; else the pose set's ``reference``, if any.
+    ground_truth_name : str, optional
+        The ground truth's name for the report.
     plots : tuple of str
         File names of the plots written beside the report, listed in it.
 
@@ -282,9 +274,9 @@ def run(
         When the calibration and the pose set (or the ground truth) disagree
         on the configuration, or a ``--cv`` or point id is invalid.
     """
-    source = names["poses"]
-    X, Y = _unknowns(calibration, poseset, names)
-    data = pose_data(poseset, calibration, ground_truth, source)
+    source = poses.source
+    X, Y = _unknowns(calibration, poses)
+    data = pose_data(poses, calibration, ground_truth)
     resolve = solve_options(calibration)
     m = measure(X, Y, data)
     cv_scheme, _ = ev.parse_cv(options.cv)
@@ -292,19 +284,19 @@ def run(
         raise InputError(f"--refit {options.refit!r}: expected one of {', '.join(cvs.REFITS)}")
     refit = None
     if cv_scheme != "none" or options.curve:
-        refit = cvs.refitter(poseset, data, calibration, X, Y, resolve, options.refit, source)
+        refit = cvs.refitter(poses.raw, data, calibration.raw, X, Y, resolve, options.refit, source)
     cv: dict = {}
     held: dict[int, dict] = {}
     if cv_scheme != "none" and refit is not None:  # refit is made whenever cross-validation runs
         cv, held = cvs.cross_validation(data, X, refit, resolve, options.cv, options.seed)
-    per_pose = _per_pose(poseset, data, m, held)
-    rows, timings = _comparison(poseset, data, resolve, options.solvers, source)
+    per_pose = _per_pose(poses, data, m, held)
+    rows, timings = _comparison(poses, data, resolve, options.solvers)
 
     report: dict = {
         "schema": schema_id("report"),
-        "calibration": names["calibration"],
+        "calibration": calibration.source,
         "poses": source,
-        **({"ground_truth": names["ground_truth"]} if "ground_truth" in names else {}),
+        **({"ground_truth": ground_truth_name} if ground_truth_name is not None else {}),
         "metrics": _metrics(calibration, data, m),
         "per_pose": per_pose,
     }
@@ -313,7 +305,7 @@ def run(
     if options.curve and refit is not None:  # refit is made whenever the curve is asked for
         report["convergence"] = cvs.convergence(data, refit, resolve, options.seed)
     if options.crlb:
-        report["crlb"] = crlb_section(poseset, data, calibration, resolve, X, Y)
+        report["crlb"] = crlb_section(poses.raw, data, calibration.raw, resolve, X, Y)
     if rows:
         report["comparison"] = rows
     if plots:

@@ -31,7 +31,7 @@ from handeye_cli.core import evaluate as ev
 from handeye_cli.core import influence, se3
 from handeye_cli.core.solve import VerticalConstraint, loop_residuals, solve
 from handeye_cli.errors import HandeyeError, UnsolvableError
-from handeye_cli.model import pose_from_dict
+from handeye_cli.io.views import Calibration, PoseSet
 from handeye_cli.stages import solve as solve_stage
 from handeye_cli.stages.evaluate_measure import PoseData, measure, rms
 
@@ -64,31 +64,27 @@ class Refitter:
 
 
 def solve_subset(
-    doc: dict, data: PoseData, positions, options: solve_stage.SolveOptions, source: str
-) -> tuple[np.ndarray, np.ndarray, dict]:
-    """Solve on the poses at ``positions`` (of ``data.arrays``); X, Y and the calibration document."""
-    keep = {data.arrays.indices[int(i)] for i in positions}
-    sub = {**doc, "frames": [f for f in doc["frames"] if f["index"] in keep]}
-    calib = solve_stage.run(sub, source=source, options=options, provenance={})
-    x_key, y_key = UNKNOWNS[data.arrays.configuration]
-    return pose_from_dict(calib[x_key], x_key), pose_from_dict(calib[y_key], y_key), calib
+    poses: PoseSet, positions, options: solve_stage.SolveOptions
+) -> tuple[np.ndarray, np.ndarray, Calibration]:
+    """Solve on the poses at ``positions`` (of ``poses``, not decoded again); X, Y and the calibration."""
+    calib = solve_stage.run(poses.subset(positions), options=options, provenance={})
+    X, Y = calib.unknowns()
+    return X, Y, calib
 
 
 def resolved_with(options: solve_stage.SolveOptions) -> dict:
     return {"solver": options.solver, "refine": bool(options.refine)}
 
 
-def _exact(
-    doc: dict, data: PoseData, options: solve_stage.SolveOptions, source: str, reason: str
-) -> Refitter:
+def _exact(data: PoseData, options: solve_stage.SolveOptions, reason: str) -> Refitter:
     import dataclasses
 
     # a fold's covariance is never read: no frame jackknife inside each fold (docs/noise-estimation.md)
     fold_options = dataclasses.replace(options, covariance="model")
 
     def fit(positions):
-        X, Y, calib = solve_subset(doc, data, positions, fold_options, source)
-        d = calib["diagnostics"]
+        X, Y, calib = solve_subset(data.arrays, positions, fold_options)
+        d = calib.raw["diagnostics"]
         return X, Y, d["loop_rot_rms_deg"], d["loop_trans_rms_mm"]
 
     return Refitter("exact", reason, fit)
@@ -313,12 +309,12 @@ def refitter(
 ) -> Refitter:
     """The refits ``method`` asks for (:data:`REFITS`), falling back to exact where it must, saying why."""
     if method == "exact":
-        return _exact(doc, data, options, source, "--refit exact: every subset re-solved from scratch")
+        return _exact(data, options, "--refit exact: every subset re-solved from scratch")
     if not options.refine:
         return _closed_form(doc, data, options, source)
     model = _linear_model(doc, data, calibration, options, X, Y)
     if isinstance(model, str):
-        return _exact(doc, data, options, source, f"re-solved: {model}")
+        return _exact(data, options, f"re-solved: {model}")
     model, X0, Y0 = model
     a = data.arrays
     n = len(a.indices)

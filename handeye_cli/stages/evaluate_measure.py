@@ -18,7 +18,7 @@ from handeye_cli.core import evaluate as ev
 from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.solve import loop_residuals
 from handeye_cli.errors import HandeyeError, InputError
-from handeye_cli.io.views import PoseSet, Rig
+from handeye_cli.io.views import Calibration, PoseSet
 from handeye_cli.model import Configuration, pose_from_dict
 from handeye_cli.stages import solve as solve_stage
 
@@ -37,16 +37,18 @@ class PoseData:
     truth: dict | None  # {x_key: 4x4, y_key: 4x4 (those known), "source": str}
 
 
-def _observation_views(doc: dict, calibration: dict, arrays: solve_stage.PoseArrays, source: str) -> list:
-    """Per pose: (camera, cam0_T_cam, board points, corners) of every observation with corners."""
-    cams = calibration.get("cameras") or doc.get("cameras") or []
-    corners = (arrays if arrays.raw is doc else PoseSet.from_doc(doc, source)).corners
-    if not len(corners.object_points_m) or not cams:
-        return [[] for _ in arrays.indices]
-    rig = Rig.from_cameras(cams, source)
+def _observation_views(poses: PoseSet, calibration: Calibration) -> list:
+    """Per pose: (camera, cam0_T_cam, board points, corners) of every observation with corners.
+
+    The cameras are the calibration's (its rig as solved), else the pose set's.
+    """
+    rig = calibration.rig if calibration.rig.entries else poses.rig
+    corners = poses.corners
+    if not len(corners.object_points_m) or not rig.entries:
+        return [[] for _ in poses.indices]
     points = corners.object_points_m
     views = []
-    for index in arrays.indices:
+    for index in poses.indices:
         row = []
         for v in corners.of(index):
             if rig.entry(v.camera_id) is not None and (T := rig.pose(v.camera_id)) is not None:
@@ -55,9 +57,10 @@ def _observation_views(doc: dict, calibration: dict, arrays: solve_stage.PoseArr
     return views
 
 
-def _board(doc: dict, source: str) -> tuple[np.ndarray, str, np.ndarray]:
+def _board(poses: PoseSet) -> tuple[np.ndarray, str, np.ndarray]:
     """Board point for the repeat positioning error, its description, and the plate outline."""
-    points = np.asarray(doc.get("object_points_m") or np.zeros((0, 3)), dtype=float)
+    doc, source = poses.raw, poses.source
+    points = poses.corners.object_points_m
     if doc.get("board"):
         try:
             x0, y0, x1, y1 = board_from_dict(doc["board"]).plate_extent_m()
@@ -75,38 +78,41 @@ def _board(doc: dict, source: str) -> tuple[np.ndarray, str, np.ndarray]:
     return np.zeros(3), "board origin", outline
 
 
-def _truth(doc: dict, ground_truth: dict | None, cfg: Configuration, source: str) -> dict | None:
+def _truth(poses: PoseSet, ground_truth: dict | None) -> dict | None:
     """The known X and Y: the ground-truth artefact, else the pose set's ``reference``."""
-    keys = UNKNOWNS[cfg]
+    cfg = poses.configuration
     if ground_truth is not None:
         if Configuration(ground_truth["configuration"]) is not cfg:
             raise InputError(
-                f"{source}: the ground truth is {ground_truth['configuration']}, the pose set {cfg.value}"
+                f"{poses.source}: the ground truth is {ground_truth['configuration']}, the pose set {cfg.value}"
             )
-        found, where = ground_truth, "ground truth"
+        truth = {
+            k: pose_from_dict(ground_truth[k], f"ground truth.{k}")
+            for k in UNKNOWNS[cfg]
+            if k in ground_truth
+        }
         label = "ground truth"
-    elif doc.get("reference"):
-        found, where = doc["reference"], "reference"
-        label = doc["reference"].get("source", "reference of the pose set")
+    elif poses.raw.get("reference"):
+        truth = dict(poses.reference)  # decoded with the pose set
+        label = poses.raw["reference"].get("source", "reference of the pose set")
     else:
         return None
-    truth = {k: pose_from_dict(found[k], f"{where}.{k}") for k in keys if k in found}
     return {**truth, "source": label} if truth else None
 
 
-def pose_data(doc: dict, calibration: dict, ground_truth: dict | None, source: str) -> PoseData:
-    arrays = solve_stage.pose_arrays(doc, source)
-    point, name, outline = _board(doc, source)
-    views = _observation_views(doc, calibration, arrays, source)
+def pose_data(poses: PoseSet, calibration: Calibration, ground_truth: dict | None) -> PoseData:
+    """What every measure of the pose set needs, from the views of the pose set and the calibration."""
+    point, name, outline = _board(poses)
+    views = _observation_views(poses, calibration)
     return PoseData(
-        arrays=arrays,
-        dof=int(calibration["dof"]),
+        arrays=poses,
+        dof=calibration.dof,
         views=views,
         corners=ev.corner_sets(views),
         board_point_m=point,
         board_point_name=name,
         board_outline_m=outline,
-        truth=_truth(doc, ground_truth, arrays.configuration, source),
+        truth=_truth(poses, ground_truth),
     )
 
 

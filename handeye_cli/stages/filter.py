@@ -8,7 +8,8 @@ import numpy as np
 
 from handeye_cli.convert import board_from_dict
 from handeye_cli.errors import InputError, UnsolvableError
-from handeye_cli.model import Configuration, pose_from_dict, schema_id
+from handeye_cli.io.views import Detections, PoseSet
+from handeye_cli.model import Configuration, schema_id
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -28,12 +29,12 @@ class FilterOptions:
     seed: int = 0
 
 
-def reprojection_tolerances(doc: dict, options: FilterOptions) -> dict:
+def reprojection_tolerances(detections: Detections, options: FilterOptions) -> dict:
     """Per camera, the reprojection tolerance: given, or from its frames' RMS (median + 5 robust sigma)."""
     from handeye_cli.core.filter.tolerances import given, reprojection_tolerance
 
     rms: dict[str, list[float]] = {}
-    for e in doc["frames"]:
+    for e in detections.raw["frames"]:
         values = rms.setdefault(e["camera_id"], [])
         if e["status"] == "ok" and e.get("reproj_rms_px") is not None:
             values.append(float(e["reproj_rms_px"]))
@@ -61,7 +62,7 @@ def tolerance_option(value: str, flag: str) -> float | None:
 
 
 def frames_from_detections(
-    doc: dict, options: FilterOptions, tolerances: dict | None = None
+    detections: Detections, options: FilterOptions, tolerances: dict | None = None
 ) -> tuple[list[dict], list[dict]]:
     """Frames with a usable cam0 observation, and the dropped table (one row per dropped observation).
 
@@ -70,10 +71,8 @@ def frames_from_detections(
     reprojection tolerance per camera (default :func:`reprojection_tolerances`).
     """
     if tolerances is None:
-        tolerances = reprojection_tolerances(doc, options)
-    by_frame: dict[int, dict[str, dict]] = {}
-    for entry in doc["frames"]:
-        by_frame.setdefault(entry["index"], {})[entry["camera_id"]] = entry
+        tolerances = reprojection_tolerances(detections, options)
+    by_frame = detections.by_frame
     kept, dropped = [], []
     for index in sorted(by_frame):
         observations = []
@@ -125,24 +124,23 @@ def _drop_reason(e: dict, options: FilterOptions, tol) -> tuple[str | None, str 
     return None, None
 
 
-def _arrays(frames: list[dict], source: str) -> tuple[np.ndarray, np.ndarray]:
-    P = np.stack([pose_from_dict(f["base_T_flange"], f"{source}: frames[{f['index']}]") for f in frames])
-    C = np.stack(
-        [
-            pose_from_dict(f["observations"][0]["cam_T_target"], f"{source}: frames[{f['index']}]")
-            for f in frames
-        ]
-    )
-    return P, C
-
-
-def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> dict:
-    """The pose set from a validated detections document or pose set (docs/invariants-and-conventions.md).
+def run(inputs: Detections | PoseSet, *, options: FilterOptions, provenance: dict) -> PoseSet:
+    """The pose set from a detections artefact or a pose set (docs/invariants-and-conventions.md).
 
     Frames go when their detection failed, fit badly, moved or lack a robot
     pose; then the motions are checked against each other by the screw
     invariants (seeded RANSAC), the conventions by the four readings, and
     what is left by the nontrivial-solution test.
+
+    Parameters
+    ----------
+    inputs : Detections or PoseSet
+        The input's view (a pose set's frames are those cam0 observed); its source names it in messages.
+
+    Returns
+    -------
+    PoseSet
+        The pose set to write (``to_dict()``), its arrays those the checks ran on (not decoded again).
 
     Raises
     ------
@@ -153,11 +151,12 @@ def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> 
     """
     from handeye_cli.core import filter as core
 
+    source, doc = inputs.source, inputs.raw
     checks: dict = {}
-    if doc["schema"].startswith("handeye/detections/"):
-        reproj = reprojection_tolerances(doc, options)
+    if isinstance(inputs, Detections):
+        reproj = reprojection_tolerances(inputs, options)
         checks["tolerances"] = {"max_reproj_px": {cid: t.to_dict() for cid, t in reproj.items()}}
-        kept, dropped = frames_from_detections(doc, options, reproj)
+        kept, dropped = frames_from_detections(inputs, options, reproj)
         unknown = sum(timing_unknown(e) for e in doc["frames"] if e["camera_id"] == "cam0")
         if unknown:
             checks["timing"] = {
@@ -165,26 +164,31 @@ def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> 
                 "note": "no time stamps in the recording: these frames are taken as static (never dropped "
                 "as moving); hold the robot still at every pose",
             }
+        _need(kept, dropped, 3, source)
+        poses = PoseSet.from_doc({"configuration": doc["configuration"], "frames": kept}, source)
     else:
-        kept, dropped = list(doc["frames"]), list(doc.get("dropped", []))
-    _need(kept, dropped, 3, source)
-    cfg = Configuration(doc["configuration"])
+        poses, dropped = inputs, list(doc.get("dropped", []))
+        for f in doc["frames"]:  # not among the pose set's frames, as in detections: no reference camera
+            if all(o["camera_id"] != "cam0" for o in f["observations"]):
+                dropped.extend(
+                    {"index": f["index"], "camera_id": o["camera_id"], "reason": "no_reference_camera"}
+                    for o in f["observations"]
+                )
+        _need(poses.indices, dropped, 3, source)
+    cfg = poses.configuration
     dof = options.dof if options.dof is not None else doc.get("dof")
-    P, C = _arrays(kept, source)
     try:
         if options.conventions:
-            diag = core.diagnose_conventions(P, C, cfg, dof=dof)
+            diag = core.diagnose_conventions(poses.base_T_flange, poses.cam_T_target, cfg, dof=dof)
             checks["conventions"] = {"verdict": diag.verdict, "pitch_ratio": diag.pitch_ratio}
             if not diag.ok:
                 raise InputError(f"{source}: {diag.verdict}")
-        if options.ransac and len(kept) >= options.min_inliers:
-            kept = _drop_outliers(kept, dropped, P, C, cfg, dof, options, checks)
-            _need(kept, dropped, 3, source)
-            P, C = _arrays(kept, source)
-        if options.max_poses is not None and len(kept) > options.max_poses:
-            kept = _select_best(kept, dropped, P, C, cfg, dof, options, checks)
-            P, C = _arrays(kept, source)
-        nt = core.nontrivial_check(P, C, cfg, dof=dof)
+        if options.ransac and len(poses.indices) >= options.min_inliers:
+            poses = _drop_outliers(poses, dropped, dof, options, checks)
+            _need(poses.indices, dropped, 3, source)
+        if options.max_poses is not None and len(poses.indices) > options.max_poses:
+            poses = _select_best(poses, dropped, dof, options, checks)
+        nt = core.nontrivial_check(poses.base_T_flange, poses.cam_T_target, cfg, dof=dof)
     except UnsolvableError as err:
         raise UnsolvableError(f"{source}: {err}") from err
     checks["solvability"] = _solvability(nt)
@@ -192,7 +196,7 @@ def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> 
         raise UnsolvableError(
             f"{source}: the kept poses cannot determine the answer: {'; '.join(nt.failures)}"
         )
-    kept.sort(key=lambda f: f["index"])
+    order = np.argsort(poses.indices, kind="stable")  # as the frames are written: by index
     dropped.sort(key=lambda d: (d["index"], d.get("camera_id", "")))
     out: dict = {"schema": schema_id("poseset"), "configuration": cfg.value, "dof": int(nt.dof)}
     for key in ("robot", "cameras", "board", "object_points_m", "constraints", "reference"):
@@ -200,17 +204,18 @@ def run(doc: dict, *, source: str, options: FilterOptions, provenance: dict) -> 
             out[key] = doc[key]
     if "board" in doc and "object_points_m" not in out:
         out["object_points_m"] = board_from_dict(doc["board"]).object_points().tolist()
-    out["frames"] = kept
+    out["frames"] = [poses.frames[k] for k in order.tolist()]
     out["dropped"] = dropped
     out["checks"] = checks
     out["provenance"] = provenance
-    return out
+    return poses.with_document(out, order)
 
 
-def _drop_outliers(kept, dropped, P, C, cfg, dof, options: FilterOptions, checks: dict) -> list:
+def _drop_outliers(poses: PoseSet, dropped: list, dof, options: FilterOptions, checks: dict) -> PoseSet:
     """The frames RANSAC keeps; each outlier goes to ``dropped`` with its reason, ``checks`` records it."""
     from handeye_cli.core import filter as core
 
+    P, C, cfg = poses.base_T_flange, poses.cam_T_target, poses.configuration
     angle_t, pitch_t = _invariant_tolerances(P, C, cfg, options)
     checks.setdefault("tolerances", {}).update(
         angle_tol_deg=angle_t.to_dict(), pitch_tol_mm=pitch_t.to_dict()
@@ -221,28 +226,29 @@ def _drop_outliers(kept, dropped, P, C, cfg, dof, options: FilterOptions, checks
         min_inliers=options.min_inliers, dof=dof,
     )  # fmt: skip
     checks["ransac"] = {"iterations": int(ff.iterations), "outliers": int((~ff.inliers).sum())}
-    for f, inlier, reason in zip(kept, ff.inliers, ff.reasons, strict=True):
+    for index, inlier, reason in zip(poses.indices, ff.inliers, ff.reasons, strict=True):
         if not inlier:
-            dropped.append({"index": f["index"], "camera_id": "cam0", "reason": "outlier", "detail": reason})
-    return [f for f, inlier in zip(kept, ff.inliers, strict=True) if inlier]
+            dropped.append({"index": index, "camera_id": "cam0", "reason": "outlier", "detail": reason})
+    return poses.subset(np.flatnonzero(ff.inliers))
 
 
-def _select_best(kept, dropped, P, C, cfg, dof, options: FilterOptions, checks: dict) -> list:
+def _select_best(poses: PoseSet, dropped: list, dof, options: FilterOptions, checks: dict) -> PoseSet:
     """The best ``--max-poses`` frames; the others go to ``dropped`` as not selected."""
     from handeye_cli.core import filter as core
 
     assert options.max_poses is not None  # called only with a --max-poses below the frame count
-    best = core.best_subset(P, C, cfg, options.max_poses, dof=dof)
+    P, C = poses.base_T_flange, poses.cam_T_target
+    best = core.best_subset(P, C, poses.configuration, options.max_poses, dof=dof)
     checks["max_poses"] = {
         "n": options.max_poses,
         "smallest_relative_sv": float(best.smallest_relative_sv),
         "first_n_smallest_relative_sv": float(best.first_n_smallest_relative_sv),
     }
-    for f, chosen in zip(kept, best.mask, strict=True):
+    for index, chosen in zip(poses.indices, best.mask, strict=True):
         if not chosen:
-            dropped.append({"index": f["index"], "camera_id": "cam0", "reason": "not_selected",
+            dropped.append({"index": index, "camera_id": "cam0", "reason": "not_selected",
                             "detail": f"outside the best {options.max_poses} (--max-poses)"})  # fmt: skip
-    return [f for f, chosen in zip(kept, best.mask, strict=True) if chosen]
+    return poses.subset(np.flatnonzero(best.mask))
 
 
 def _solvability(nt) -> dict:
@@ -306,8 +312,9 @@ def _need(kept: list, dropped: list, n: int, source: str) -> None:
         )
 
 
-def summary(doc: dict) -> str:
+def summary(poses: PoseSet) -> str:
     """The kept/dropped table and the checks, for stderr."""
+    doc = poses.raw
     checks = doc["checks"]
     sol = checks["solvability"]
     lines = [f"robot: {sol['robot_type']}"]

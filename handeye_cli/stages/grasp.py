@@ -76,13 +76,13 @@ class _Seen:
     base_T_flange: np.ndarray | None  # (4, 4) robot pose at the observation, m
 
 
-def _seen(o: dict, where: str, objects_doc: dict, cal: Calibration, calib_source: str) -> _Seen:
+def _seen(o: dict, where: str, objects_doc: dict, cal: Calibration) -> _Seen:
     cid = o["camera_id"]
     cam0_T_cam = cal.rig.pose(cid)
     if cam0_T_cam is None:
         known = ", ".join(sorted(cal.rig.cam0_T_cam))
         raise InputError(
-            f"{where}: camera {cid} is not among {calib_source}'s cameras with a cam0_T_cam ({known}); "
+            f"{where}: camera {cid} is not among {cal.source}'s cameras with a cam0_T_cam ({known}); "
             "add it to the calibration or observe with one of those"
         )
     has = {k: k in o for k in ("position_in_cam_m", "cam_T_object", "pixel", "depth_m", "axis_in_cam")}
@@ -108,7 +108,7 @@ def _seen(o: dict, where: str, objects_doc: dict, cal: Calibration, calib_source
         axis, approach = cam_T_object[:3, 0], -cam_T_object[:3, 2]
         orientation_from = "object_orientation"
     elif has["pixel"]:
-        point = _pixel_point(o, where, objects_doc, cal, calib_source)
+        point = _pixel_point(o, where, objects_doc, cal)
     else:
         point = np.asarray(o["position_in_cam_m"], dtype=float)
     if has["axis_in_cam"]:
@@ -135,15 +135,19 @@ def _seen(o: dict, where: str, objects_doc: dict, cal: Calibration, calib_source
     )
 
 
-def _pixel_point(o: dict, where: str, objects_doc: dict, cal: Calibration, calib_source: str) -> np.ndarray:
+def _pixel_point(o: dict, where: str, objects_doc: dict, cal: Calibration) -> np.ndarray:
     """Back-project pixel + depth (``depth_m`` along the optical axis, as a depth image holds it)."""
     cid = o["camera_id"]
-    entry = {c["camera_id"]: c for c in objects_doc.get("cameras") or []}.get(cid) or cal.rig.entry(cid)
-    if entry is None:
+    entry = {c["camera_id"]: c for c in objects_doc.get("cameras") or []}.get(cid)
+    if entry is not None:  # the objects file's own intrinsics win
+        camera = camera_from_dict(entry)
+    elif cid in cal.rig.models:  # decoded with the calibration
+        camera = cal.rig.models[cid]
+    else:
         raise InputError(
-            f"{where}: pixel + depth_m needs the intrinsics of {cid}, in the objects file's or {calib_source}'s cameras"
+            f"{where}: pixel + depth_m needs the intrinsics of {cid}, in the objects file's or {cal.source}'s cameras"
         )
-    ray = camera_from_dict(entry).pixel_rays(np.array([o["pixel"][0]]), np.array([o["pixel"][1]]))[0]
+    ray = camera.pixel_rays(np.array([o["pixel"][0]]), np.array([o["pixel"][1]]))[0]
     if not np.all(np.isfinite(ray)):
         raise InputError(f"{where}: pixel {o['pixel']} lies beyond the lens's valid field of {cid}")
     return ray * float(o["depth_m"])
@@ -160,29 +164,27 @@ def _flange_z(options: GraspOptions, cal: Calibration) -> str:
 
 
 def run(
-    calibration: dict,
+    calibration: Calibration,
     objects: dict,
     *,
-    calib_source: str,
     objects_source: str,
     options: GraspOptions,
     provenance: dict,
 ) -> dict:
-    """Grasp targets of validated object observations through a validated calibration.
+    """Grasp targets of validated object observations through a calibration.
 
     Parameters
     ----------
-    calibration : dict
-        ``calibration`` artefact: its camera pose X, cameras (``cam0_T_cam``,
-        intrinsics), ``observability.flange_z`` and the ``uncertainty.transforms``
-        entry named after X: a ``covariance`` (6x6 of X's left perturbation
-        ``[dr (rad), dt (m)]``, refine.py's convention) if it has one, else its
-        per-axis ``rot_sigma_deg`` and ``trans_sigma_mm``.
+    calibration : Calibration
+        The calibration's view: its camera pose X, rig (``cam0_T_cam``,
+        intrinsics), ``flange_z`` and X's covariance (6x6 of its left perturbation
+        ``[dr (rad), dt (m)]``: given, or diagonal from per-axis 1-sigma); its
+        source names it in the messages.
     objects : dict
         ``objects`` artefact: per object a camera id, a position (or
         ``cam_T_object``, or pixel + depth) and, eye-in-hand, ``base_T_flange``.
-    calib_source, objects_source : str
-        File names for the messages.
+    objects_source : str
+        The objects file's name for the messages.
     options : GraspOptions
         Approach distance, DOF, flange direction, workspace, current pose, sigma.
     provenance : dict
@@ -206,7 +208,8 @@ def run(
             f"--approach-mm and --object-sigma-mm must not be negative, got {1e3 * options.approach_m:g} "
             f"and {1e3 * options.object_sigma_m:g}"
         )
-    cal = Calibration.from_doc(calibration, calib_source)
+    cal = calibration
+    calib_source = cal.source
     if cal.X is None:
         raise InputError(
             f"{calib_source}: no {cal.x_key}, the camera pose of an {cal.configuration.value} calibration"
@@ -222,7 +225,7 @@ def run(
         raise InputError("--yaw-range-deg: a yaw range is for 4-DOF robots; this calibration is 6-DOF")
     flange_z = _flange_z(options, cal) if dof == 4 else None
     seen = [
-        _seen(o, f"{objects_source}: objects[{i}] ({o['object_id']})", objects, cal, calib_source)
+        _seen(o, f"{objects_source}: objects[{i}] ({o['object_id']})", objects, cal)
         for i, o in enumerate(objects["objects"])
     ]
     has_sigma = cal.covariance_X is not None or options.object_sigma_m > 0

@@ -238,6 +238,12 @@ def _sigma_method_text(res: IntrinsicsResult) -> str:
             f"profile likelihood along the {n} weakest direction{'s' if n > 1 else ''} of the projection, "
             f"linearised elsewhere ({ratio} the linearised sigma){cut}"
         )
+    if res.sigma_method == "parametric_bootstrap":
+        return (
+            f"parametric bootstrap ({res.n_replicates} calibrations from scratch of corners simulated at the "
+            f"estimate and its corner noise) where it spreads wider than the linearised covariance "
+            f"({ratio} the linearised sigma)"
+        )
     return (
         f"{res.sigma_method} over the views where it exceeds the linearised covariance "
         f"({ratio} the linearised sigma)"
@@ -279,8 +285,8 @@ def summary(out: Outcome) -> str:
         if res.model == "thin_prism" and s["cx"] > 0:
             lines.append(
                 f"warning: {cid}: thin_prism's cx, cy trade with a tilt of the camera frame (p1, p2, s1..s4 "
-                "absorb it to second order): the principal point may be tens of px off and even the "
-                f"{res.sigma_method} sigma can be optimistic there (docs/intrinsics.md); "
+                "absorb it to second order): the principal point may be tens of px off, as its "
+                f"{res.sigma_method} sigma {s['cx']:.1f}, {s['cy']:.1f} px says (docs/intrinsics.md); "
                 "--fix-principal-point or rational_polynomial if you need it"
             )
         t = c["tilts_deg"]

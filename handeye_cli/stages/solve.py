@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from weakref import WeakKeyDictionary
 
@@ -11,8 +12,8 @@ from handeye_cli.convert import UNKNOWNS, pose_with_matrix
 from handeye_cli.core.se3 import rotation_distance
 from handeye_cli.core.solve import VerticalConstraint, loop_residuals, solve
 from handeye_cli.errors import HandeyeError, InputError
-from handeye_cli.io.views import PoseSet
-from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict, schema_id
+from handeye_cli.io.views import Calibration, PoseSet
+from handeye_cli.model import Configuration, pose_to_dict, schema_id
 from handeye_cli.stages.solve_refine import noise_report, refine_corners, refine_pose_pairs  # noqa: F401 (re-exported)
 from handeye_cli.stages.solve_text import noise_words, ros_static_transform, summary  # noqa: F401 (re-exported)
 
@@ -57,7 +58,10 @@ PoseArrays = PoseSet
 
 def pose_arrays(doc: dict, source: str) -> PoseSet:
     """Robot poses and cam0 board poses of every frame that cam0 observed (InputError if none)."""
-    return PoseSet.from_doc(doc, source)
+    from handeye_cli.io.posepairs import gc_paused
+
+    with gc_paused():  # a large set's frames: no collection walking them while they are decoded
+        return PoseSet.from_doc(doc, source)
 
 
 #: The motion pairs of a large pose set, chosen once for the convention check and the solve.
@@ -97,17 +101,16 @@ def _constraint(merged: dict) -> VerticalConstraint | None:
     return VerticalConstraint(**fields) if fields else None
 
 
-def run(
-    doc: dict, *, source: str, options: SolveOptions, provenance: dict, arrays: PoseSet | None = None
-) -> dict:
-    """Solve a validated pose set; return the calibration document (``arrays``: its view, if decoded).
+def run(poses: PoseSet, *, options: SolveOptions, provenance: dict) -> Calibration:
+    """Solve a pose set (its view: decoded once, its source naming it); return the calibration's view
+    (``to_dict()`` to write it).
 
     Raises
     ------
     InputError, UnsolvableError
         From the solver's checks, with the motion or option to add.
     """
-    arrays = arrays if arrays is not None and arrays.raw is doc else pose_arrays(doc, source)
+    arrays, doc, source = poses, poses.raw, poses.source
     cfg = arrays.configuration
     merged, constraint_source = merged_constraints(doc, options.constraints)
     constraint = _constraint(merged)
@@ -158,17 +161,18 @@ def run(
         if "sigma_m" in constraint_source:
             vc["sigma_given_by"] = constraint_source["sigma_m"]
         out["vertical_correction"] = vc
-    sources = {f["index"]: {"source": f["source"]} for f in doc["frames"] if "source" in f}  # file, or topic
-    out["residuals"] = [
-        {"index": i, "rot_deg": r, "trans_mm": t, **sources.get(i, {})}
-        for i, r, t in zip(arrays.indices, rot_deg.tolist(), trans_mm.tolist(), strict=True)
-    ]
+    # the corner bundle's per-frame entries stay complete: `evaluate` reads their robust weights
+    corner_bundle = refinement is not None and not isinstance(refinement["robot_corrections"], np.ndarray)
+    pick = None if corner_bundle else listed_poses(rot_deg, trans_mm)
+    out["residuals"] = _residual_entries(doc, arrays.indices, rot_deg, trans_mm, pick)
     out["observability"] = _observability(diag, result.dof)
     out["uncertainty"] = _uncertainty(cfg, refinement, vc)
     if refinement is not None:
-        out["robot_corrections"] = refinement["robot_corrections"]
+        out["robot_corrections"] = _correction_entries(refinement["robot_corrections"], arrays.indices, pick)
         if "reproj_rms_px" in refinement:
             out["reproj_rms_px"] = refinement["reproj_rms_px"]
+    if pick is not None:
+        out["per_pose"] = _per_pose_summary(rot_deg, trans_mm, refinement, len(pick))
     rig = None
     if refinement is not None and "cam0_T_cams" in refinement and len(out.get("cameras", [])) > 1:
         out["cameras"] = _rig_cameras(out["cameras"], refinement["cam0_T_cams"], options.estimate_rig)
@@ -183,18 +187,103 @@ def run(
         **({"refinement": refinement["summary"]} if refinement else {}),
     }
     if doc.get("reference"):
-        out["diagnostics"]["error_vs_reference"] = _reference_errors(doc["reference"], {x_key: X, y_key: Y})
+        out["diagnostics"]["error_vs_reference"] = _reference_errors(
+            doc["reference"], arrays.reference, {x_key: X, y_key: Y}
+        )
     out["diagnostics"] = {k: v for k, v in out["diagnostics"].items() if v is not None}
     out["provenance"] = provenance
+    return Calibration.from_doc(out, source)
+
+
+#: A pose-pair calibration lists every pose's loop residual and robot correction up to this many poses; a
+#: larger set (a robot stream) lists the ``WORST_POSES`` of largest loop residual and summarises every pose in
+#: ``per_pose`` (docs/large-sets.md#the-calibration-file): 100,000 poses would be a million YAML scalars.
+PER_POSE_MAX = 1000
+WORST_POSES = 100
+
+
+def listed_poses(rot_deg: np.ndarray, trans_mm: np.ndarray) -> np.ndarray | None:
+    """Positions of the poses a calibration lists: None (every pose) up to ``PER_POSE_MAX`` poses, else the
+    ``WORST_POSES`` of largest loop residual (rotation and translation each over its RMS), in pose order."""
+    if rot_deg.size <= PER_POSE_MAX:
+        return None
+    score = (rot_deg / max(_rms(rot_deg), 1e-300)) ** 2 + (trans_mm / max(_rms(trans_mm), 1e-300)) ** 2
+    return np.sort(np.argpartition(-score, WORST_POSES - 1)[:WORST_POSES])
+
+
+def _rms(v: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(v))))
+
+
+def _residual_entries(
+    doc: dict, indices: list[int], rot_deg: np.ndarray, trans_mm: np.ndarray, pick: np.ndarray | None
+) -> list[dict]:
+    """``residuals``: index, loop rotation and translation and the frame's source (file or topic) of each pose
+    listed."""
+    rows = range(len(indices)) if pick is None else pick.tolist()
+    frames = doc["frames"]
+    listed = {indices[k] for k in rows}
+    sources = {f["index"]: f["source"] for f in frames if "source" in f and f["index"] in listed}
+    rot, trans = rot_deg[rows].tolist(), trans_mm[rows].tolist()
+    return [
+        {
+            "index": indices[k],
+            "rot_deg": r,
+            "trans_mm": t,
+            **({"source": sources[indices[k]]} if indices[k] in sources else {}),
+        }
+        for k, r, t in zip(rows, rot, trans, strict=True)
+    ]
+
+
+def _correction_entries(
+    corrections: list[dict] | np.ndarray, indices: list[int], pick: np.ndarray | None
+) -> list[dict]:
+    """``robot_corrections`` of the poses listed: the corner bundle's entries, or the pose-pair refinement's
+    ``(N, 6)`` rows ``[rot_deg (3), trans_mm (3)]`` as entries."""
+    if not isinstance(corrections, np.ndarray):
+        return corrections if pick is None else [corrections[k] for k in pick.tolist()]
+    rows = corrections if pick is None else corrections[pick]
+    chosen = indices if pick is None else [indices[k] for k in pick.tolist()]
+    return [
+        {"index": i, "rot_deg": r, "trans_mm": t}
+        for i, r, t in zip(chosen, rows[:, :3].tolist(), rows[:, 3:].tolist(), strict=True)
+    ]
+
+
+def _statistics(v: np.ndarray) -> dict:
+    q50, q95 = np.percentile(v, [50, 95]) if v.size else (float("nan"), float("nan"))
+    return {"rms": _rms(v), "median": float(q50), "p95": float(q95), "max": float(np.max(v))}
+
+
+def _per_pose_summary(
+    rot_deg: np.ndarray, trans_mm: np.ndarray, refinement: dict | None, listed: int
+) -> dict:
+    """``per_pose`` of a set larger than ``PER_POSE_MAX``: what is listed, and statistics over every pose."""
+    out: dict = {
+        "n_poses": int(rot_deg.size),
+        "listed": listed,
+        "limit": PER_POSE_MAX,
+        "selection": f"the {listed} poses of largest loop residual (rotation and translation each over its "
+        f"RMS), in pose order; every pose up to {PER_POSE_MAX} poses",
+        "loop_rot_deg": _statistics(rot_deg),
+        "loop_trans_mm": _statistics(trans_mm),
+    }
+    if refinement is not None:  # the pose-pair refinement's (N, 6) rows [rot_deg, trans_mm]
+        corrections = refinement["robot_corrections"]
+        out["robot_correction_rot_deg"] = _statistics(np.linalg.norm(corrections[:, :3], axis=1))
+        out["robot_correction_trans_mm"] = _statistics(np.linalg.norm(corrections[:, 3:], axis=1))
     return out
 
 
-def _reference_errors(reference: dict, solved: dict[str, np.ndarray]) -> dict:
-    """Rotation and translation error of each solved transform against a given reference."""
+def _reference_errors(
+    reference: dict, known: Mapping[str, np.ndarray], solved: dict[str, np.ndarray]
+) -> dict:
+    """Rotation and translation error of each solved transform against the reference (``known``: decoded)."""
     out: dict = {"source": reference.get("source", "reference of the pose set")}
     for key, T in solved.items():
-        if key in reference:
-            R = pose_from_dict(reference[key], f"reference.{key}")
+        if key in known:
+            R = known[key]
             out[key] = {
                 "rot_deg": float(np.rad2deg(rotation_distance(T[:3, :3], R[:3, :3]))),
                 "trans_mm": float(1e3 * np.linalg.norm(T[:3, 3] - R[:3, 3])),
@@ -267,11 +356,10 @@ CONVENTION_FIXES = {
 }
 
 
-def check_conventions(doc: dict, source: str, dof: int | None = None, pairs: str = "all") -> PoseSet:
+def check_conventions(arrays: PoseSet, dof: int | None = None, pairs: str = "all") -> None:
     """`filter`'s convention diagnosis, for a pose set that has not been through it (a pose-pair table).
 
-    Returns the pose set's view, for :func:`run` (decoded once), with the motion pairs of ``pairs``
-    (the solve's) shared with it.
+    The motion pairs of ``pairs`` (the solve's) are formed once, shared with :func:`run` on the same view.
 
     Raises
     ------
@@ -281,10 +369,9 @@ def check_conventions(doc: dict, source: str, dof: int | None = None, pairs: str
     """
     from handeye_cli.core.filter import diagnose_conventions
 
-    arrays = pose_arrays(doc, source)
     if len(arrays.indices) < 3:
-        return arrays  # too few for the diagnosis; the solver says what is missing
-    dof = dof if dof is not None else doc.get("dof")
+        return  # too few for the diagnosis; the solver says what is missing
+    dof = dof if dof is not None else arrays.raw.get("dof")
     chosen = _motion_pairs(arrays, pairs)
     diag = diagnose_conventions(
         arrays.base_T_flange,
@@ -294,16 +381,16 @@ def check_conventions(doc: dict, source: str, dof: int | None = None, pairs: str
         pairs=chosen if isinstance(chosen, np.ndarray) else None,
     )
     if diag.ok:
-        return arrays
+        return
     fixes = [CONVENTION_FIXES[m] for m in diag.mistakes if m in CONVENTION_FIXES]
     hint = f"; pass {' and '.join(fixes)}" if fixes and "--" not in diag.verdict else ""
-    raise InputError(f"{source}: {diag.verdict}{hint} (or --no-convention-check to solve as given)")
+    raise InputError(f"{arrays.source}: {diag.verdict}{hint} (or --no-convention-check to solve as given)")
 
 
 MAX_DISTANCE_M = 20.0
 
 
-def check_distances(calib: dict, source: str, max_distance_m: float | None = MAX_DISTANCE_M) -> None:
+def check_distances(calib: Calibration, max_distance_m: float | None = MAX_DISTANCE_M) -> None:
     """Refuse a calibration whose camera or board lies beyond any real set-up (units or conventions).
 
     Raises
@@ -313,11 +400,11 @@ def check_distances(calib: dict, source: str, max_distance_m: float | None = MAX
     """
     if not max_distance_m:
         return
-    for key in UNKNOWNS[Configuration(calib["configuration"])]:
-        distance = float(np.linalg.norm(calib[key]["translation_m"]))
+    for key, T in zip((calib.x_key, calib.y_key), calib.unknowns(), strict=True):
+        distance = float(np.linalg.norm(T[:3, 3]))
         if distance > max_distance_m:
             raise InputError(
-                f"{source}: the solution puts {key} {distance:.1f} m away, beyond --max-distance-m "
+                f"{calib.source}: the solution puts {key} {distance:.1f} m away, beyond --max-distance-m "
                 f"{max_distance_m:g}: the poses' length units or conventions look wrong (give "
                 "--max-distance-m to accept it)"
             )

@@ -26,7 +26,8 @@ POSE_PAIR_CAM_MODEL = "camera_axes"
 #: (real streams whose neighbouring poses share errors; docs/solvers.md#pose-pairs-only).
 POSE_PAIR_COVARIANCE = "model_or_jackknife"
 #: The corner bundle's reported covariance: in every direction the larger of the model's and a delete-a-block
-#: jackknife's over frames, exact warm-started refits (docs/noise-estimation.md#honest-uncertainty-the-frame-jackknife).
+#: jackknife's over frames, linearised folds with their noise re-estimated; ``model_or_exact_jackknife``
+#: refits each fold exactly (docs/noise-estimation.md#honest-uncertainty-the-frame-jackknife).
 CORNER_COVARIANCE = "model_or_jackknife"
 
 
@@ -40,9 +41,13 @@ def refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constra
     cam_deg, cam_mm, estimated = options.cam_sigma_deg, options.cam_sigma_mm, False
     if cam_deg is None or cam_mm is None:
         # no stated camera accuracy: take it from the linear solution's loop scatter, less the robot's share
-        rot, trans = loop_residuals(
-            result.X, result.Y, arrays.base_T_flange, arrays.cam_T_target, arrays.configuration
-        )
+        diag = result.diagnostics  # the linear solve's loop residuals, when it kept them (not formed twice)
+        if len(diag.get("loop_rot_deg", ())) == len(arrays.indices) == len(diag.get("loop_trans_mm", ())):
+            rot, trans = np.asarray(diag["loop_rot_deg"]), np.asarray(diag["loop_trans_mm"])
+        else:
+            rot, trans = loop_residuals(
+                result.X, result.Y, arrays.base_T_flange, arrays.cam_T_target, arrays.configuration
+            )
         rms_deg = float(np.sqrt(np.mean(rot**2) / 3.0))
         rms_mm = float(np.sqrt(np.mean(trans**2) / 3.0))
         cam_deg = cam_deg or max(np.sqrt(max(rms_deg**2 - options.robot_sigma_deg**2, 0.0)), 1e-3)
@@ -75,13 +80,9 @@ def refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constra
     x_key, y_key = UNKNOWNS[arrays.configuration]
     sig = _transform_sigmas(x_key, y_key, r)
     weights = r.weights if r.weights is not None else np.ones(len(arrays.indices))
-    rc = np.asarray(r.robot_corrections)  # converted in one go (100,000 poses)
-    corrections = [
-        {"index": i, "rot_deg": rot, "trans_mm": trans}
-        for i, rot, trans in zip(
-            arrays.indices, np.rad2deg(rc[:, :3]).tolist(), (1e3 * rc[:, 3:]).tolist(), strict=True
-        )
-    ]
+    rc = np.asarray(r.robot_corrections)
+    # rows [rot_deg (3), trans_mm (3)] per pose: `solve` lists those it lists (stages/solve.listed_poses)
+    corrections = np.concatenate([np.rad2deg(rc[:, :3]), 1e3 * rc[:, 3:]], axis=1)
     info = {
         "method": "maximum likelihood on the pose pairs, robot noise in the residual covariance "
         "(docs/solvers.md#pose-pairs-only)",
@@ -103,8 +104,10 @@ def refine_pose_pairs(arrays: PoseArrays, result, options: SolveOptions, constra
         else "the model's",
         "jackknife_sigma_ratio": float(np.sqrt(r.diagnostics["jackknife_factor"])),
         **{k: v for k, v in r.diagnostics.items() if isinstance(v, (int, float, str, bool))},
-        "dropped_poses": [i for i, w in zip(arrays.indices, weights, strict=True) if w == 0.0],
-        "downweighted_poses": [i for i, w in zip(arrays.indices, weights, strict=True) if 0.0 < w < 1.0],
+        "dropped_poses": [arrays.indices[k] for k in np.flatnonzero(weights == 0.0).tolist()],
+        "downweighted_poses": [
+            arrays.indices[k] for k in np.flatnonzero((weights > 0.0) & (weights < 1.0)).tolist()
+        ],
     }
     return {
         "sigmas": sig,

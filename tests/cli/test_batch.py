@@ -128,31 +128,36 @@ def test_rerunning_an_unchanged_archive_does_no_work(archive, serial_run, monkey
 
 
 def test_a_changed_input_or_a_damaged_output_is_redone_and_force_redoes_all(archive, tmp_path):
+    """Incremental bookkeeping only: `solve` alone, linear (``refine: false``), keeps each of the 10
+    session runs cheap; the defaults' own outputs are the other tests'."""
     out = tmp_path / "out"
     arch = tmp_path / "arch"
     arch.mkdir()
     for name in ("2026-03-01_cell.yaml", "2026-03-02_cell.yaml"):
         (arch / name).write_bytes((archive / name).read_bytes())
-    assert run_cli(["batch", str(arch), "-o", str(out), "-j", "1"]).exit_code == 0
+    linear = tmp_path / "linear.yaml"
+    linear.write_bytes(dump_yaml({"stages": ["solve"], "solve": {"refine": False}}))
+    batch = ["batch", str(arch), "-o", str(out), "-j", "1", "--pipeline"]
+    assert run_cli([*batch, str(linear)]).exit_code == 0
     # a half-written output (as an interrupted run could leave) never counts as done
     calib = out / "2026-03-02_cell" / "calibration.yaml"
     good = calib.read_bytes()
     calib.write_bytes(good[: len(good) // 2])
     # an interrupted session has no record
     (out / "2026-03-01_cell" / stage.RECORD).unlink()
-    again = run_cli(["batch", str(arch), "-o", str(out), "-j", "1"])
+    again = run_cli([*batch, str(linear)])
     assert "0 up to date, 2 to run" in again.stderr
     assert calib.read_bytes() == good
     # other parameters: redone
     pipeline = tmp_path / "pipeline.yaml"
-    pipeline.write_bytes(dump_yaml({"solve": {"solver": "park"}}))
-    other = run_cli(["batch", str(arch), "-o", str(out), "-j", "1", "--pipeline", str(pipeline)])
+    pipeline.write_bytes(dump_yaml({"stages": ["solve"], "solve": {"refine": False, "solver": "park"}}))
+    other = run_cli([*batch, str(pipeline)])
     assert other.exit_code == 0, other.stderr
     assert "0 up to date, 2 to run" in other.stderr
-    assert {r["solver"] for r in _summary(out)} == {"park+refine"} or all(
-        r["solver"].startswith("park") for r in _summary(out)
-    )
-    forced = run_cli(["batch", str(arch), "-o", str(out), "-j", "1", "--pipeline", str(pipeline), "--force"])
+    assert {r["solver"] for r in _summary(out)} == {"park"}
+    same = run_cli([*batch, str(pipeline)])
+    assert "2 up to date, 0 to run" in same.stderr
+    forced = run_cli([*batch, str(pipeline), "--force"])
     assert "0 up to date, 2 to run" in forced.stderr
 
 
@@ -165,20 +170,30 @@ def test_a_pipeline_with_an_unknown_stage_is_refused(archive, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-def test_process_pool_and_dask_cluster_give_the_same_summary_bytes(archive, serial_run, tmp_path):
+def test_process_pool_and_dask_cluster_give_the_same_summary_bytes(archive, tmp_path):
+    """One good session, the corrupt file and the degenerate one (each kind of row), on one process, a pool
+    of 2 and a real 2-worker LocalCluster: the same summary bytes and the same calibration."""
     distributed = pytest.importorskip("distributed", reason="dask.distributed is the optional handeye[dask]")
+    arch = tmp_path / "arch"
+    arch.mkdir()
+    for name in ("2026-03-01_cell.yaml", "2026-03-04_corrupt.yaml"):
+        (arch / name).write_bytes((archive / name).read_bytes())
+    (arch / "2026-03-05_one_axis").mkdir()
+    (arch / "2026-03-05_one_axis" / "pairs.yaml").write_bytes(
+        (archive / "2026-03-05_one_axis" / "pairs.yaml").read_bytes()
+    )
     # the same command but for how the work is spread: the same output name, in three places
-    serial, serial_exit_code = serial_run
-    pool, cluster = (tmp_path / where / "out" for where in ("pool", "dask"))
-    for folder in (pool, cluster):
+    serial, pool, cluster = (tmp_path / where / "out" for where in ("serial", "pool", "dask"))
+    for folder in (serial, pool, cluster):
         folder.parent.mkdir()
-    assert serial.name == pool.name == cluster.name and serial_exit_code == 1
-    assert run_cli(["batch", str(archive), "-o", str(pool), "-j", "2"]).exit_code == 1
+    assert run_cli(["batch", str(arch), "-o", str(serial), "-j", "1"]).exit_code == 1
+    assert run_cli(["batch", str(arch), "-o", str(pool), "-j", "2"]).exit_code == 1
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     ) as lc:
-        result = run_cli(["batch", str(archive), "-o", str(cluster), "--scheduler", lc.scheduler_address])
+        result = run_cli(["batch", str(arch), "-o", str(cluster), "--scheduler", lc.scheduler_address])
     assert result.exit_code == 1, result.stderr
+    assert [r["status"] for r in _summary(cluster)] == ["ok", "bad_input", _summary(serial)[2]["status"]]
     for name in ("summary.yaml", "summary.csv", "drift.png"):
         assert (serial / name).read_bytes() == (pool / name).read_bytes() == (cluster / name).read_bytes(), (
             name

@@ -8,6 +8,7 @@ import pytest
 from handeye_cli.core.solve.crlb import cramer_rao_bound
 from handeye_cli.io.artefact import make_provenance
 from handeye_cli.io.schema import validate
+from handeye_cli.io.views import Calibration, Detections, PoseSet
 from handeye_cli.model import pose_from_dict, pose_to_dict
 from handeye_cli.stages import evaluate as ev_stage
 from handeye_cli.stages import evaluate_report
@@ -15,7 +16,6 @@ from handeye_cli.stages import filter as filter_stage
 from handeye_cli.stages import solve as solve_stage
 from tests.core.test_influence import CAM_DEG, CAM_MM, EIH, ROBOT_DEG, ROBOT_MM, _scene
 
-NAMES = {"calibration": "calib.yaml", "poses": "poses.yaml"}
 _PROVENANCE = make_provenance(["handeye", "evaluate"], {}, {})
 
 
@@ -31,16 +31,16 @@ def _poseset(P, C, sources=None) -> dict:
 
 
 def _solve(doc: dict, **options) -> dict:
-    calib = solve_stage.run(
-        doc, source="poses.yaml", options=solve_stage.SolveOptions(**options), provenance={}
-    )
+    view = PoseSet.from_doc(doc, "poses.yaml")
+    calib = solve_stage.run(view, options=solve_stage.SolveOptions(**options), provenance={}).to_dict()
     calib["provenance"] = {"parameters": {k.replace("_", "-"): v for k, v in options.items()}}
     return calib
 
 
 def _evaluate(calib: dict, doc: dict, **options) -> dict:
     opts = ev_stage.EvaluateOptions(**options)
-    return ev_stage.run(calib, doc, names=NAMES, options=opts, provenance={}).report
+    views = Calibration.from_doc(calib, "calib.yaml"), PoseSet.from_doc(doc, "poses.yaml")
+    return ev_stage.run(*views, options=opts, provenance={}).report
 
 
 def _pairs(seed: int, n: int):
@@ -145,6 +145,7 @@ def test_each_frames_source_reaches_the_pose_set_the_calibration_and_the_report(
     _, _, P, C = _scene(np.random.default_rng(4), EIH, 8, noise=1.0)
     sources = [{"file": f"images/img_{i:03d}.png", "robot_pose": f"poses.yaml [{i}]"} for i in range(8)]
     detections = {
+        "configuration": EIH.value,
         "frames": [
             {
                 "index": i,
@@ -156,9 +157,10 @@ def test_each_frames_source_reaches_the_pose_set_the_calibration_and_the_report(
                 "cam_T_target": pose_to_dict(c),
             }  # fmt: skip
             for i, (p, c) in enumerate(zip(P, C, strict=True))
-        ]
+        ],
     }
-    kept, _ = filter_stage.frames_from_detections(detections, filter_stage.FilterOptions(), tolerances={})
+    view = Detections.from_doc(detections, "detections.yaml")
+    kept, _ = filter_stage.frames_from_detections(view, filter_stage.FilterOptions(), tolerances={})
     assert [f["source"] for f in kept] == sources
     doc = _poseset(P, C, sources)
     doc["frames"] = [f for f in doc["frames"] if f["index"] != 3]  # a dropped pose: the indices skip

@@ -3,20 +3,18 @@ readers and by OpenCV with the same projections, and bad input refused."""
 
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from handeye_cli.core import se3
-from handeye_cli.core.intrinsics import IntrinsicsOptions, calibrate
 from handeye_cli.io import yaml_codec
 from handeye_cli.io.camera_files import encode_cameras, write_cameras
 from handeye_cli.io.readers.intrinsics import read_intrinsics
 from handeye_cli.stages.intrinsics import Outcome, camera_entries
 from tests.cli.conftest import run_cli
-from tests.core.test_intrinsics import H, W, synth_views
+from tests.core.test_intrinsics import H, W, default_calibration
 
 SESSION = Path(__file__).resolve().parents[2] / "sample_data" / "eih_arm6_stereo" / "session"
 
@@ -87,14 +85,8 @@ def test_detect_takes_the_written_cameras_and_rig(calibrated, tmp_path):
         assert np.all(d < 2 * np.array([s["fx_px"], s["fy_px"], s["cx_px"], s["cy_px"]]))
 
 
-@functools.cache
-def _calibrated(model: str, seed: int):
-    views, _ = synth_views(model, seed)
-    return calibrate(views, W, H, IntrinsicsOptions(model=model))  # thin_prism: profile sigma, ~20 s
-
-
 def _entry(model: str, seed: int = 3) -> tuple[dict, object]:
-    res = _calibrated(model, seed)
+    res = default_calibration(model, seed)  # thin_prism: parametric-bootstrap sigma, ~6 s, once
     return camera_entries(Outcome(cameras={"cam0": res})), res
 
 
@@ -254,8 +246,8 @@ def test_thin_prism_summary_warns_about_the_principal_point():
     text = summary(Outcome(cameras={"cam0": res}, coverage=[cov]))
     assert "warning: cam0: thin_prism's cx, cy trade with a tilt of the camera frame" in text
     # the method of the 1-sigma is named, with how much wider than the linearised one it is
-    assert "1-sigma: profile likelihood along the " in text and "weakest directions of the projection" in text
-    assert "linearised elsewhere (fx x" in text
+    assert "1-sigma: parametric bootstrap (16 calibrations from scratch of corners simulated" in text
+    assert "wider than the linearised covariance (fx x" in text
     _, plain = _entry("plumb_bob")
     plain_text = summary(Outcome(cameras={"cam0": plain}, coverage=[cov]))
     assert "tilt of the camera frame" not in plain_text
@@ -264,10 +256,10 @@ def test_thin_prism_summary_warns_about_the_principal_point():
 
 def test_sigma_method_is_written_with_the_camera(tmp_path):
     entries, res = _entry("thin_prism")
-    assert entries[0]["sigma_method"] == res.sigma_method == "profile"
+    assert entries[0]["sigma_method"] == res.sigma_method == "parametric_bootstrap"
     (path,) = write_cameras(tmp_path / "cameras.yaml", entries, "ours")
     doc = yaml_codec.load(path.read_bytes(), "cameras.yaml")
-    assert doc["cameras"][0]["sigma_method"] == "profile"
+    assert doc["cameras"][0]["sigma_method"] == "parametric_bootstrap"
     assert doc["cameras"][0]["sigma"]["cx_px"] == pytest.approx(res.sigma["cx"], rel=1e-12)
     assert _entry("plumb_bob")[0][0]["sigma_method"] == "linearised"
 

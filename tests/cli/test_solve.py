@@ -306,4 +306,63 @@ def test_a_large_table_solves_with_the_sampled_check_and_refinement(tmp_path):
     X_true = se3.make_T(se3.matrix_from_rotvec([0.1, -0.2, 1.5]), [0.04, -0.06, 0.09])
     assert np.degrees(se3.rotation_distance(X[:3, :3], X_true[:3, :3])) < 1e-9  # noise-free: exact
     assert 1e3 * se3.translation_distance(X, X_true) < 1e-9
-    assert len(calib["residuals"]) == n
+    # past PER_POSE_MAX poses the calibration lists the worst poses and summarises every one
+    from handeye_cli.stages.solve import PER_POSE_MAX, WORST_POSES
+
+    assert n > PER_POSE_MAX and calib["per_pose"]["n_poses"] == n
+    assert (
+        len(calib["residuals"])
+        == len(calib["robot_corrections"])
+        == calib["per_pose"]["listed"]
+        == WORST_POSES
+    )
+    assert out.stat().st_size < 100_000  # not a million scalars
+
+
+def _noisy_table(path, n: int, outliers: list[int], rng) -> None:
+    """A CSV pose-pair table with 0.1 mm / 0.01 deg camera noise and a 5 mm error on the ``outliers``."""
+    from handeye_cli.io.posepairs import CSV_QUAT_COLUMNS
+
+    X = se3.make_T(se3.matrix_from_rotvec([0.1, -0.2, 1.5]), [0.04, -0.06, 0.09])
+    Y = se3.make_T(se3.matrix_from_rotvec([3.1, 0.0, 0.1]), [0.45, -0.14, 0.0])
+    P = se3.make_T(se3.matrix_from_rotvec(rng.normal(0, 0.5, (n, 3))), rng.uniform(-0.5, 0.5, (n, 3)))
+    C = se3.invert_T(X) @ se3.invert_T(P) @ Y
+    C[:, :3, :3] = se3.matrix_from_rotvec(rng.normal(0, np.radians(0.01), (n, 3))) @ C[:, :3, :3]
+    C[:, :3, 3] += rng.normal(0, 1e-4, (n, 3))
+    C[outliers, :3, 3] += 5e-3 * np.array([1.0, 0.0, 0.0])
+    rows = np.column_stack(
+        [0.1 * np.arange(n), P[:, :3, 3], se3.quat_xyzw_from_matrix(P[:, :3, :3]), C[:, :3, 3],
+         se3.quat_xyzw_from_matrix(C[:, :3, :3])]
+    )  # fmt: skip
+    np.savetxt(path, rows, delimiter=",", fmt="%.17g", header=",".join(CSV_QUAT_COLUMNS), comments="")
+
+
+def test_a_set_past_the_per_pose_limit_lists_its_worst_poses_and_summarises_all(tmp_path):
+    from handeye_cli.stages.solve import PER_POSE_MAX, WORST_POSES
+
+    n, outliers = PER_POSE_MAX + 200, [5, 400, 777, 1100]
+    table, out, small = tmp_path / "pairs.csv", tmp_path / "calib.yaml", tmp_path / "small.yaml"
+    _noisy_table(table, n, outliers, np.random.default_rng(3))
+    result = run_cli(["solve", str(table), "-o", str(out), "--configuration", "eye_in_hand", "-q"])
+    assert result.exit_code == 0, result.stderr
+    calib = read_artefact(out, "calibration")
+    per_pose, listed = calib["per_pose"], calib["residuals"]
+    assert per_pose["n_poses"] == n and per_pose["listed"] == len(listed) == WORST_POSES
+    assert per_pose["limit"] == PER_POSE_MAX
+    indices = [r["index"] for r in listed]
+    assert indices == sorted(indices) and set(outliers) <= set(indices)  # the planted outliers are listed
+    assert [c["index"] for c in calib["robot_corrections"]] == indices
+    assert set(outliers) <= set(calib["diagnostics"]["refinement"]["dropped_poses"])
+    # the statistics are over every pose: the largest residual is a listed one, the median far below it
+    assert per_pose["loop_trans_mm"]["max"] == max(r["trans_mm"] for r in listed)
+    assert per_pose["loop_trans_mm"]["median"] < 0.5 < 4.0 < per_pose["loop_trans_mm"]["max"]
+    # up to the limit every pose is listed, as before, and there is no summary
+    lines = table.read_text().splitlines()
+    (tmp_path / "few.csv").write_text("\n".join(lines[: PER_POSE_MAX + 1]) + "\n")
+    result = run_cli(
+        ["solve", str(tmp_path / "few.csv"), "-o", str(small), "--configuration", "eye_in_hand", "-q"]
+    )
+    assert result.exit_code == 0, result.stderr
+    few = read_artefact(small, "calibration")
+    assert "per_pose" not in few and len(few["residuals"]) == len(few["robot_corrections"]) == PER_POSE_MAX
+    assert [r["index"] for r in few["residuals"]] == list(range(PER_POSE_MAX))

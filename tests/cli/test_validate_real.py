@@ -344,14 +344,18 @@ def test_the_report_of_a_set_shows_its_commands_kept_frames_and_opencv(visp):
 
 
 def test_a_set_the_cli_cannot_read_is_reported_with_its_command_and_message(tmp_path):
-    """A blocked step (here a wrong board spec) goes into the report as the command and its message."""
+    """A blocked step (here a wrong board spec) goes into the report as the command and its message.
+
+    The wrong spec is a ChArUco board on ViSP's plain chessboard images: the marker detector finds
+    nothing in ~10 ms an image, where a wrong chessboard size runs every chessboard finder down to
+    the exhaustive one (~3 s CPU an image, measured).
+    """
     import validate_report
 
     real_data.require("visp-eye-in-hand-2022")
     (s,) = [s for s in validate.real_sets(real_data.REAL_DATA) if s.name == "visp-eye-in-hand-2022"]
-    wrong = dataclasses.replace(
-        s, board={"type": "chessboard", "squares_x": 8, "squares_y": 6, "square_mm": 26.2}
-    )
+    wrong_board = {"type": "charuco", "squares_x": 10, "squares_y": 7, "square_mm": 26.2, "marker_mm": 19.0}
+    wrong = dataclasses.replace(s, board={**wrong_board, "dictionary": "DICT_5X5_100"})
     res = validate.run_set(wrong, real_data.REAL_DATA, tmp_path, jobs=1)
     b = res["blocked"]
     assert b["command"].startswith("handeye detect ") and b["exit"] in (1, 2) and b["message"]

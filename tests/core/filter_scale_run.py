@@ -23,6 +23,7 @@ def main() -> None:
 
     from handeye_cli.core import se3
     from handeye_cli.core.filter.pairs import motion_pairs
+    from handeye_cli.io.views import PoseSet
     from handeye_cli.model import Configuration, pose_to_dict, schema_id
     from handeye_cli.stages.filter import FilterOptions, run
     from tests.core.synth import make_scene
@@ -49,7 +50,8 @@ def main() -> None:
         ],
     }
     t0, c0 = time.perf_counter(), time.process_time()
-    out = run(doc, source="scale", options=FilterOptions(max_poses=max_poses), provenance={})
+    # the pose set decoded inside the timing, as the stage decoded it before it took the view
+    out = run(PoseSet.from_doc(doc, "scale"), options=FilterOptions(max_poses=max_poses), provenance={}).raw
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     outliers = sorted(d["index"] for d in out["dropped"] if d["reason"] == "outlier")
     print(

@@ -156,14 +156,13 @@ def test_tilted_board_pose_matches_truth(name: str, camera: CameraModel, texture
     assert np.all(np.linalg.eigvalsh(det.cov_cam_T_target) > 0)
 
 
-@pytest.mark.parametrize("name", list(BOARDS))
-def test_yaw_sweep_gives_one_consistent_target_frame(name: str, textures: dict) -> None:
+def _yaw_sweep(name: str, textures: dict, yaws_deg: np.ndarray) -> None:
     # A yawing 4-DOF robot turns the board in the image plane; the chessboard's corner order is
     # where detectors flip (docs/boards.md). Every step must give the true pose, never a turned one.
     board = BOARDS[name]
     rng = np.random.default_rng(3)
     errors = []
-    for yaw in np.radians(np.arange(0, 360, 15)):
+    for yaw in np.radians(yaws_deg):
         cam_T_target = look_at_board(board, Rz(yaw) @ Rx(0.3) @ Ry(0.15), [0.01, -0.01, 0.5])
         image = render_view(PINHOLE, cam_T_target, board, *textures[name], rng=rng)
         det = detect_board(image, board, PINHOLE)
@@ -172,6 +171,18 @@ def test_yaw_sweep_gives_one_consistent_target_frame(name: str, textures: dict) 
         errors.append(pose_errors(cam_T_target, det.cam_T_target))
     trans_mm, rot_deg = np.max(errors, axis=0)
     assert trans_mm < MAX_TRANS_ERR_MM and rot_deg < MAX_ROT_ERR_DEG
+
+
+@pytest.mark.parametrize("name", list(BOARDS))
+def test_yaw_sweep_gives_one_consistent_target_frame(name: str, textures: dict) -> None:
+    """Every 30 deg from 15: both sides of each axis and every diagonal, where the order flips."""
+    _yaw_sweep(name, textures, np.arange(15, 360, 30))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(BOARDS))
+def test_yaw_sweep_every_15_deg_gives_one_consistent_target_frame(name: str, textures: dict) -> None:
+    _yaw_sweep(name, textures, np.arange(0, 360, 15))
 
 
 @pytest.mark.parametrize(("name", "n_orders"), [("chessboard", 4), ("circles_asymmetric", 2)])

@@ -12,6 +12,7 @@ from handeye_cli.core import grasp as core
 from handeye_cli.core import se3
 from handeye_cli.errors import InputError
 from handeye_cli.io.schema import validate
+from handeye_cli.io.views import Calibration, PoseSet
 from handeye_cli.model import Configuration, pose_from_dict, pose_to_dict, schema_id
 from handeye_cli.stages import grasp as stage
 from handeye_cli.stages import simulate as sim_stage
@@ -60,11 +61,11 @@ def _calibration(truth: dict, X: np.ndarray | None = None, *, dof: int, **extra)
     return validate(doc, source="calib.yaml", kind="calibration")
 
 
-def _run(calib: dict, objects: dict, **options) -> dict:
+def _run(calib: dict | Calibration, objects: dict, **options) -> dict:
+    view = calib if isinstance(calib, Calibration) else Calibration.from_doc(calib, "calib.yaml")
     doc = stage.run(
-        calib,
+        view,
         objects,
-        calib_source="calib.yaml",
         objects_source="objects.yaml",
         options=stage.GraspOptions(**options),
         provenance=PROVENANCE,
@@ -272,8 +273,7 @@ def test_noisy_calibration_from_solve_keeps_every_target_within_its_sigma():
         s = sim_stage.run(scen, source="scenario.yaml", seed=seed)
         truth = sim_stage.ground_truth_doc(s, PROVENANCE)
         calib = solve_stage.run(
-            sim_stage.poseset_doc(s, PROVENANCE),
-            source="poses.yaml",
+            PoseSet.from_doc(sim_stage.poseset_doc(s, PROVENANCE), "poses.yaml"),
             options=solve_stage.SolveOptions(refine=True),
             provenance=PROVENANCE,
         )

@@ -7,6 +7,8 @@ board poses cover the image with tilts up to 50 deg.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -74,6 +76,14 @@ def synth_views(model: str, seed: int, n_views: int = 20, noise_px: float = 0.3)
         views.append(View(name=f"v{k:03d}", object_m=obj, image_px=uv + rng.normal(0, noise_px, uv.shape)))
     truth = np.concatenate([[K[0, 0], K[1, 1], K[0, 2], K[1, 2]], DIST_TRUE[model]])
     return views, truth
+
+
+@functools.cache
+def default_calibration(model: str, seed: int):
+    """``calibrate`` with the default options on ``synth_views(model, seed)``, once a session (thin_prism:
+    parametric-bootstrap sigma, about 6 s CPU; shared with tests/cli/test_intrinsics.py)."""
+    views, _ = synth_views(model, seed)
+    return calibrate(views, W, H, IntrinsicsOptions(model=model))
 
 
 def test_plumb_bob_is_opencv_on_the_same_corners():
@@ -250,10 +260,10 @@ def test_plumb_bob_keeps_the_linearised_sigma():
 
 
 def test_thin_prism_sigma_is_resampled_and_wider_along_the_tilt(monkeypatch):
-    # the bootstrap, no longer thin_prism's default (the profile is: test_intrinsics_profile.py), on 12 draws
+    # the view bootstrap (warm-started), not thin_prism's default (test_intrinsics_bootstrap.py), on 6 draws
     from handeye_cli.core import intrinsics_resample
 
-    monkeypatch.setattr(intrinsics_resample, "BOOTSTRAP_REPLICATES", 12)
+    monkeypatch.setattr(intrinsics_resample, "BOOTSTRAP_REPLICATES", 6)
     views, truth = synth_views("thin_prism", 204)
     opts = IntrinsicsOptions(model="thin_prism", drop_outliers=False, sigma_method="bootstrap")
     res = calibrate(views, W, H, opts)

@@ -1,6 +1,7 @@
-"""thin_prism's 1-sigma from the profile likelihood (core/intrinsics_profile.py): the integration on
-known profiles, the profile of a well-posed model being its quadratic, OpenCV as the oracle of the
-point estimate, and the NEES of the reported covariance over seeds (docs/intrinsics.md)."""
+"""The profile-likelihood 1-sigma (core/intrinsics_profile.py, ``sigma_method="profile"``, no longer
+thin_prism's default: test_intrinsics_bootstrap.py): the integration on known profiles, the profile of a
+well-posed model being its quadratic, and thin_prism's profile against the linearised sigma
+(docs/intrinsics.md)."""
 
 from __future__ import annotations
 
@@ -56,40 +57,15 @@ def test_profile_of_a_well_posed_model_is_its_quadratic():
     assert np.all(np.abs(ratio - 1) < 0.1), ratio
 
 
-def test_thin_prism_point_estimate_is_opencv():
-    import cv2
-
-    views, truth = synth_views("thin_prism", 3)
-    res = calibrate(
-        views, W, H, IntrinsicsOptions(model="thin_prism", drop_outliers=False, sigma_method="linearised")
-    )
-    obj = [v.object_m.astype(np.float32) for v in views]
-    img = [v.image_px.astype(np.float32) for v in views]
-    flags = cv2.CALIB_RATIONAL_MODEL | cv2.CALIB_THIN_PRISM_MODEL
-    criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-12)  # ours (core/intrinsics.py)
-    rms, K, D, _, _ = cv2.calibrateCamera(obj, img, (W, H), None, None, flags=flags, criteria=criteria)
-    ours = np.concatenate([res.K.ravel(), res.dist])
-    theirs = np.concatenate([K.ravel(), D.ravel()[:12]])
-    nz = theirs != 0
-    assert np.max(np.abs(ours[nz] - theirs[nz]) / np.abs(theirs[nz])) < 1e-6
-    assert res.rms_px == pytest.approx(rms, rel=1e-6)
-    # OpenCV's default stop (30 iterations) ends elsewhere along the flat valley of the tilt: the
-    # principal point within a few reported sigmas of ours (measured in docs/intrinsics.md)
-    _, K30, _, _, _ = cv2.calibrateCamera(obj, img, (W, H), None, None, flags=flags)
-    prof = calibrate(views, W, H, IntrinsicsOptions(model="thin_prism", drop_outliers=False))
-    assert prof.sigma_method == "profile"
-    for n, (i, j) in {"cx": (0, 2), "cy": (1, 2)}.items():
-        assert abs(K30[i, j] - K[i, j]) < 3 * prof.sigma[n], (n, K30[i, j], K[i, j], prof.sigma[n])
-
-
 @functools.cache
 def _thin_prism_nees(seeds: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """Projection NEES / dof of thin_prism with the reported (profile) and the linearised covariance,
-    from the same fits (about 17 s CPU a seed)."""
+    """Projection NEES / dof of thin_prism with the profile and the linearised covariance, from the same
+    fits (about 17 s CPU a seed)."""
     reported, linearised = [], []
     for seed in seeds:
         views, truth = synth_views("thin_prism", seed)
-        res = calibrate(views, W, H, IntrinsicsOptions(model="thin_prism", drop_outliers=False))
+        opts = IntrinsicsOptions(model="thin_prism", drop_outliers=False, sigma_method="profile")
+        res = calibrate(views, W, H, opts)
         assert res.sigma_method == "profile"
         for out, r in ((reported, res), (linearised, dataclasses.replace(res, cov=res.cov_linearised))):
             e, dof = projection_nees(r, truth, central_rays("thin_prism"))
@@ -97,29 +73,9 @@ def _thin_prism_nees(seeds: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     return np.array(reported), np.array(linearised)
 
 
-def test_thin_prism_profile_sigma_covers_the_tilt_fast():
-    # the two seeds of 200-219 where the linearised sigma is worst (NEES / dof 25 and 139)
+@pytest.mark.slow
+def test_thin_prism_profile_sigma_covers_the_tilt():
+    # two seeds of 200-219 where the linearised sigma is bad (NEES / dof 25 and 139); over the 20 seeds
+    # the profile gave median 1.53, mean 4.56 (docs/intrinsics.md), not honest: no longer the default
     reported, linearised = _thin_prism_nees((204, 205))
     assert np.all(linearised > 20) and np.all(reported < 0.4 * linearised), (reported, linearised)
-
-
-@pytest.mark.slow
-def test_thin_prism_profile_sigma_is_less_optimistic_than_the_linearised_20_seeds():
-    reported, linearised = _thin_prism_nees(tuple(range(200, 220)))
-    # measured: median 1.53 against 2.92, mean 4.56 against 73.7 (docs/intrinsics.md)
-    assert np.median(reported) < 0.6 * np.median(linearised), (reported, linearised)
-    assert np.mean(reported) < 0.1 * np.mean(linearised)
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="thin_prism's profile sigma is still optimistic on a few seeds (median projection NEES/dof 1.53, "
-    "mean 4.56 over seeds 200-219; linearised 2.92 and 73.7): the valley of the tilt is followed by LM "
-    "from the estimate's whitening only, and a few truths lie beyond what the profiles reach "
-    "(docs/intrinsics.md)",
-)
-def test_thin_prism_reported_sigma_nees_20_seeds():
-    # heavy-tailed like rational_polynomial's: the median is asserted against the 0.7-1.4 target
-    reported, _ = _thin_prism_nees(tuple(range(200, 220)))
-    assert 0.7 <= float(np.median(reported)) <= 1.4, reported

@@ -198,12 +198,22 @@ def test_the_predicted_sigma_is_honest_over_simulated_seeds():
 
 
 def test_planned_poses_beat_as_many_random_poses_over_seeds():
+    """5 seeds (the 10-seed version is marked slow)."""
+    _planned_against_random(range(5))
+
+
+@pytest.mark.slow
+def test_planned_poses_beat_as_many_random_poses_over_10_seeds():
+    _planned_against_random(range(10))
+
+
+def _planned_against_random(seeds: range) -> None:
     """Median X error over seeds with 8 poses, planned against the simulator's random stops."""
     sc, constraint = _scenario("eye_to_hand", "parallel4")
     errors: dict[str, list] = {"planned": [], "random": []}
     predicted: dict[str, list] = {"planned": [], "random": []}
     eight = dataclasses.replace(sc, robot=dataclasses.replace(sc.robot, n_poses=8))
-    for seed in range(10):
+    for seed in seeds:
         poses = {
             "planned": planner.plan_poses(
                 sc, 8, np.random.default_rng(seed), NOISE, constraint=constraint, n_candidates=150
@@ -216,7 +226,8 @@ def test_planned_poses_beat_as_many_random_poses_over_seeds():
             cov = planner.predicted_covariance(sc, true_poses, NOISE, dof=4, constraint=constraint)
             predicted[motion].append(1e3 * np.sqrt(np.trace(cov[3:6, 3:6])))
     median = {m: float(np.median(v)) for m, v in errors.items()}
-    # measured: median X translation error 0.64 mm planned against 1.35 mm random
+    # measured: median X translation error 0.64 mm planned against 1.35 mm random (10 seeds), 0.58 mm
+    # against 1.47 mm (seeds 0-4)
     assert median["planned"] < 0.7 * median["random"], median
     assert all(p < r for p, r in zip(predicted["planned"], predicted["random"], strict=True))
 

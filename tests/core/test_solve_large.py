@@ -166,3 +166,185 @@ def test_motions_are_reduced_in_blocks_to_the_same_system():
     assert np.allclose(np.abs(Vt_red @ Vt_full.T), np.eye(12), atol=1e-8)
     x_full = np.linalg.lstsq(M, b, rcond=None)[0]
     assert np.allclose(np.linalg.solve(R, c), x_full, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("configuration", ["eye_in_hand", "eye_to_hand"])
+def test_one_pair_a_frame_takes_the_candidate_that_rotates_most(configuration):
+    """The single-pick scoring (past 50,000 frames, or ``per_frame=1``) ranks candidates by the angle of
+    their motion from one quaternion dot product: each frame's pair turns at least as far as any of its
+    power-of-two-stride candidates, motions beyond MAX_GOOD_ANGLE_DEG ranked below (the axis loses its sign)."""
+    from handeye_cli.core.filter.pairs import MAX_GOOD_ANGLE_DEG, MIN_AXIS_WEIGHT, motion_pairs
+
+    n = 600
+    P, _, _, _ = _poses(n, seed=4)
+    pairs = motion_pairs(P, configuration, per_frame=1)
+    R = P[:, :3, :3]
+
+    def quality(i, j):  # the motion's rotation as docs/frames.md has it, by its matrix
+        M = R[j].T @ R[i] if configuration == "eye_in_hand" else R[j] @ R[i].T
+        angle = float(se3.rotation_angle(M))
+        return np.sin(angle / 2) * (1.0 if angle <= np.radians(MAX_GOOD_ANGLE_DEG) else MIN_AXIS_WEIGHT)
+
+    partners: dict[int, list[int]] = {}
+    for i, j in pairs.tolist():
+        partners.setdefault(i, []).append(j)
+        partners.setdefault(j, []).append(i)
+    assert len(partners) == n and len(pairs) <= n  # every frame in a pair, one pick each
+    strides = 2 ** np.arange(int(np.floor(np.log2(n - 1))) + 1)
+    for i in range(n):
+        best = max(quality(i, j) for j in partners[i])
+        assert best >= max(quality(i, (i + s) % n) for s in strides) - 1e-12
+
+
+def test_the_batched_spd_inverse_is_numpys_and_falls_back_when_not_positive_definite():
+    from handeye_cli.core.solve.refine_model import _INVERSE_BLOCK, spd_inverse
+
+    rng = np.random.default_rng(5)
+    B = rng.normal(size=(_INVERSE_BLOCK + 37, 6, 9))  # two blocks, the second partial
+    S = B @ np.swapaxes(B, 1, 2)
+    S[:, :3] *= 1e-4  # rad^2 beside m^2, as a residual's covariance is scaled
+    S[:, :, :3] *= 1e-4
+    inv = spd_inverse(S)
+    ref = np.linalg.inv(S)
+    scale = np.abs(ref).max(axis=(1, 2))[:, None, None]
+    assert np.max(np.abs(inv - ref) / scale) < 1e-10
+    assert np.array_equal(inv, np.swapaxes(inv, 1, 2))  # symmetric by construction
+    S[-1] = np.diag([1.0, 1.0, 1.0, 1.0, 1.0, -1.0])  # not positive definite: numpy's inverse of every one
+    inv = spd_inverse(S)
+    assert np.allclose(inv[-1], np.diag([1.0, 1.0, 1.0, 1.0, 1.0, -1.0]))
+    assert np.max(np.abs(inv[:-1] - ref[:-1]) / scale[:-1]) < 1e-10
+
+
+def _reference_jacobians(P, C_inv, configuration, X, Y):
+    """The Jacobians as products of 6 x 6 adjoints (the form refine_model.linearise is derived from)."""
+    from handeye_cli.core.solve import refine_model as M
+
+    E, e = M.residual_poses(C_inv, configuration, X, Y, P)
+    D = np.zeros((len(P), 6, 6))
+    D[:, :3, :3] = M._right_jacobian_inverse(e[:, :3])
+    D[:, 3:, 3:] = E[:, :3, :3]
+    Y_inv = se3.invert_T(Y)
+    if configuration == "eye_to_hand":
+        A_P = M._adjoint(se3.invert_T(P @ Y))
+        A_X, A_Y = -A_P, M._adjoint(Y_inv)
+    else:
+        A_Y = M._adjoint(Y_inv)
+        A_X, A_P = -M._adjoint(Y_inv @ P), -A_Y
+    tw = M._twist_of_perturbation
+    J = np.concatenate([D @ A_X @ tw(X[:3, 3]), D @ A_Y @ tw(Y[:3, 3])], -1)
+    return J, D @ (A_P @ tw(P[:, :3, 3]))
+
+
+@pytest.mark.parametrize("configuration", ["eye_in_hand", "eye_to_hand"])
+def test_the_blockwise_jacobians_are_the_adjoint_products(configuration):
+    from handeye_cli.core.names import Configuration
+    from handeye_cli.core.solve import refine_model as M
+
+    P, C, X, Y = _noisy(200, seed=6)
+    X = se3.make_T(X[:3, :3], X[:3, 3] + [0.01, -0.02, 0.03])  # away from the optimum: residuals of size
+    C_inv = se3.invert_T(C)
+    J, J_P = _reference_jacobians(P, C_inv, configuration, X, Y)
+    lin = M.linearise(P, C_inv, Configuration(configuration), X, Y, 6)
+    assert np.max(np.abs(lin.J - J)) < 1e-12 * np.max(np.abs(J))
+    assert np.max(np.abs(lin.J_P - J_P)) < 1e-12 * np.max(np.abs(J_P))
+    # and they are the derivatives: a small move of X changes the residual by J's first six columns
+    d = np.array([1e-7, -2e-7, 1.5e-7, 1e-7, 2e-7, -1e-7])
+    from handeye_cli.core.chain import perturb
+
+    moved = M.residual_poses(C_inv, Configuration(configuration), perturb(X, d), Y, P)[1]
+    assert np.max(np.abs(moved - lin.e - lin.J[:, :, :6] @ d)) < 1e-11
+
+
+@pytest.mark.parametrize(("cam_model", "dof", "robust"), [("camera_axes", 6, True), ("isotropic", 4, False)])
+def test_the_factored_component_terms_are_the_dense_ones(cam_model, dof, robust):
+    from handeye_cli.core.names import Configuration
+    from handeye_cli.core.solve import refine as R
+    from handeye_cli.core.solve import refine_model as M
+
+    P, C, X, Y = _noisy(400, seed=7)
+    lin = M.linearise(P, se3.invert_T(C), Configuration("eye_in_hand"), X, Y, 6)
+    if dof == 4:  # the 4-DOF robot correction columns [d_x, d_y, d_z, yaw]
+        lin = M.Linearised(e=lin.e, J=lin.J, J_P=lin.J_P[..., [3, 4, 5, 2]], height=None, height_grad=None)
+    theta = R._given(False, cam_model, 0.05, 0.5, 0.02, 0.2)
+    Pw = M.spd_inverse(M.residual_covariance(lin, None, cam_model, dof, C[:, :3, :3], theta))
+    w = np.random.default_rng(8).uniform(0.2, 1.0, len(P)) if robust else np.ones(len(P))
+    products = M.weighted_products(lin, Pw, w)
+    N, _ = M.normal_equations(lin, Pw, w, products)
+    N_inv = np.linalg.inv(N)
+    dense = M.component_terms(
+        lin, M._components(lin, None, cam_model, dof, C[:, :3, :3]), theta, Pw, w, N_inv
+    )
+    factored = M.component_terms_factored(
+        lin, None, cam_model, dof, C[:, :3, :3], theta, Pw, w, N_inv, products
+    )
+    assert list(factored) == list(dense)
+    for g, terms in dense.items():
+        assert np.allclose(factored[g], terms, rtol=1e-10, atol=0), g
+        assert 0 < terms[2] < terms[1]  # a redundancy below its rows' worth: the test is not vacuous
+
+
+def test_a_noise_free_large_set_takes_one_pass_per_step(monkeypatch):
+    """At a noise-free optimum the cost changes by round-off only: a step below STEP_RTOL of its sigma is
+    taken, not damped and tried again (5 passes over the 100,000 poses, before), and the settled set's
+    covariance reuses the last Jacobians: two residual passes over every pose in all."""
+    from handeye_cli.core.solve import refine as R
+    from handeye_cli.core.solve import refine_model as M
+
+    n = R.SUBSAMPLE_POSES + 500
+    P, C, X, Y = _poses(n, seed=9)
+    calls = []
+    original = R.residual_poses
+
+    def counted(C_inv, configuration, X_, Y_, P_):
+        calls.append(len(P_))
+        return original(C_inv, configuration, X_, Y_, P_)
+
+    monkeypatch.setattr(R, "residual_poses", counted)  # the steps'
+    monkeypatch.setattr(M, "residual_poses", counted)  # the linearisations'
+    r = _refine(P, C, X, Y, cam_sigma_deg=1e-3, cam_sigma_mm=1e-3)
+    assert r.diagnostics["status"] == 1
+    assert 1e3 * se3.translation_distance(r.X, X) < 1e-9 and 1e3 * se3.translation_distance(r.Y, Y) < 1e-9
+    assert calls.count(n) == 2, calls  # the first linearisation and the one step
+
+
+def test_a_tables_pose_set_view_is_the_decoded_frames_bit_for_bit(tmp_path):
+    """`solve` takes a table's view from the arrays its frames were written from: the same numbers as
+    decoding the frames (PoseSet.from_doc), every bit; any other document is decoded as before."""
+    from handeye_cli.io import posepairs_frames as frames_module
+    from handeye_cli.io.posepairs import CSV_QUAT_COLUMNS, read_poses
+    from handeye_cli.io.views import PoseSet
+
+    P, C, _, _ = _noisy(500, seed=10)
+    rows = np.column_stack([0.1 * np.arange(500), P[:, :3, 3], se3.quat_xyzw_from_matrix(P[:, :3, :3]),
+                            C[:, :3, 3], se3.quat_xyzw_from_matrix(C[:, :3, :3])])  # fmt: skip
+    path = tmp_path / "pairs.csv"
+    np.savetxt(path, rows, delimiter=",", fmt="%.17g", header=",".join(CSV_QUAT_COLUMNS), comments="")
+    doc = read_poses(path, provenance={}, configuration="eye_in_hand")
+    view = frames_module.pose_set_view(doc, str(path))
+    decoded = PoseSet.from_doc(doc, str(path))
+    assert frames_module._DECODED == []  # taken by the view: a second view decodes the frames
+    for key in ("base_T_flange", "cam_T_target"):
+        assert np.array_equal(getattr(view, key), getattr(decoded, key))
+        assert not getattr(view, key).flags.writeable
+    assert view.indices == decoded.indices and view.configuration is decoded.configuration
+    assert view.raw is doc and view.cov_cam_T_target is None
+    assert [f["stamp_ns"] for f in doc["frames"][:3]] == [0, 100_000_000, 200_000_000]
+    # a copy of the document (or any other) is decoded from its frames, not given the table's arrays
+    other = read_poses(path, provenance={}, configuration="eye_in_hand")
+    copy = {**other, "frames": [dict(f) for f in other["frames"]]}
+    copy["frames"][0]["base_T_flange"] = {"translation_m": [1.0, 2.0, 3.0], "quat_xyzw": [0.0, 0.0, 0.0, 1.0]}
+    assert np.array_equal(frames_module.pose_set_view(copy, "x").base_T_flange[0, :3, 3], [1.0, 2.0, 3.0])
+
+
+def test_the_frames_built_at_once_are_the_frame_by_frame_ones(monkeypatch):
+    from handeye_cli.io import pairs_formats as fmt
+    from handeye_cli.io import posepairs_frames as frames_module
+
+    P, C, _, _ = _noisy(50, seed=11)
+    stamps = [1.7e9 + 0.0333 * k for k in range(50)]  # epoch seconds: nanoseconds rounded as Python does
+    raw = fmt.RawPairs(kind=fmt.TABLE_CSV, robot=P, camera=C, stamps_s=stamps)
+    at_once = frames_module._frames_of(raw, P, None, C, None)
+    monkeypatch.setattr(frames_module, "_stamps_ns", lambda raw, n: None)
+    one_by_one = frames_module._frames_of(raw, P, None, C, None)
+    assert at_once == one_by_one
+    assert [f["stamp_ns"] for f in at_once] == [int(round(s * 1e9)) for s in stamps]

@@ -258,8 +258,9 @@ def test_calibration_covariance_and_errors():
     np.testing.assert_array_equal(view.covariance_X, cov)
     assert view.sigma_from == "covariance" and view.flange_z is None
     doc["uncertainty"]["transforms"][0]["covariance"] = [[1.0] * 6] * 5
+    view = Calibration.from_doc(doc, "calib.yaml")  # decoded when first read (by `grasp`)
     with pytest.raises(InputError) as err:
-        Calibration.from_doc(doc, "calib.yaml")
+        _ = view.covariance_X
     _one_line(err, "calib.yaml: uncertainty.transforms[0].covariance", "shape (6, 6)")
     del doc["uncertainty"], doc["flange_T_target"]
     view = Calibration.from_doc(doc, "calib.yaml")

@@ -241,8 +241,8 @@ def diagnose_conventions(
     pairs : ndarray, shape (M, 2), int, optional
         The frame pairs of the motions; default :func:`handeye_cli.core.filter.pairs.motion_pairs` (a
         caller that solves next passes the pairs it solves with, chosen once). Past ``SAMPLE_FRAMES``
-        frames the readings are solved on an evenly spaced sample of them (its own pairs), the
-        cheirality checked on every frame.
+        frames the readings are solved on an evenly spaced sample of them (its own pairs,
+        ``SAMPLE_PAIRS_PER_FRAME`` per frame), the cheirality checked on every frame.
 
     Returns
     -------
@@ -259,7 +259,9 @@ def diagnose_conventions(
     P, C, sampled = _checked_sample(base_T_flange, cam_T_target)
     dof_used, _, _ = _robot_dof(P, dof)
     if pairs is None or sampled is not None:
-        pairs = motion_pairs(P, configuration)
+        pairs = motion_pairs(
+            P, configuration, per_frame=SAMPLE_PAIRS_PER_FRAME if sampled is not None else None
+        )
     pairs = np.asarray(pairs, dtype=int)
     A, B, _ = relative_motions(P, C, configuration, pairs)
     ratio = _pitch_ratio(A, B)
@@ -310,6 +312,9 @@ def diagnose_conventions(
 #: Larger sets are diagnosed on this many evenly spaced frames: the readings differ by orders of magnitude
 #: in residual, which a thousand frames show as well as a hundred thousand (four solves of these in 0.2 s).
 SAMPLE_FRAMES = 1000
+#: ... each in this many motion pairs (3,000 motions: the readings are told apart by orders of magnitude, and
+#: four Kronecker solves of 10,000 motions were a second of a 100,000-pose check).
+SAMPLE_PAIRS_PER_FRAME = 3
 
 
 def _checked_sample(

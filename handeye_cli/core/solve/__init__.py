@@ -188,6 +188,9 @@ def _check_poses(base_T_flange: np.ndarray, cam_T_target: np.ndarray) -> tuple[n
         raise UnsolvableError(f"need at least 3 poses, got {n}; add poses rotated about two different axes")
     # identical within IDENTICAL_TOL in every entry of [R | t]: same key after rounding
     keys = np.round(P[:, :3, :].reshape(n, 12) / IDENTICAL_TOL)
+    other = np.any(keys != keys[0], axis=1)  # three distinct keys found in two passes: no sort of n rows
+    if other.any() and np.any(other & np.any(keys != keys[int(np.argmax(other))], axis=1)):
+        return P, C
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     if len(first) < 3:
         origin = first[inverse.reshape(-1)]
@@ -242,7 +245,7 @@ def _plain(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_plain(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
+        return value.tolist()  # plain Python scalars already (no call per element: 100,000 poses)
     if isinstance(value, np.generic):
         return value.item()
     return value

@@ -62,7 +62,13 @@ from handeye_cli.core.camera import CameraModel
 from handeye_cli.core.motions import rotation_axis_spread
 from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import PARALLEL_SPREAD_DEG, solve
-from handeye_cli.core.solve.bundle_jackknife import CORNER_JACKKNIFE_BLOCKS, COVARIANCES, frame_jackknife
+from handeye_cli.core.solve.bundle_jackknife import (
+    CORNER_JACKKNIFE_BLOCKS,
+    COVARIANCES,
+    JACKKNIFE_FOLDS,
+    frame_jackknife,
+)
+from handeye_cli.core.solve.bundle_linear import ComponentRounds, linearised_refit, sigmas_of
 from handeye_cli.core.solve.bundle_problem import (
     SINGULAR_RTOL,
     STEP_SCALE_M,
@@ -77,9 +83,9 @@ from handeye_cli.core.solve.bundle_views import (
     HEIGHT_FOR,
     MIN_CORNER_SIGMA_PX,
     MIN_CORNERS,
-    Views,
+    flatten_views,
     read_views,
-    start_rig,
+    rig_start,
 )
 from handeye_cli.core.solve.refine import F_SCALE, LOSSES
 from handeye_cli.core.solve.refine_model import OUTLIER_FACTOR
@@ -135,24 +141,6 @@ def _check_arguments(
             raise InputError(f"{name}: expected a positive number, got {value}")
 
 
-def _rig_start(
-    pnp: list[list[np.ndarray | None]],
-    n_cam: int,
-    cam0_T_cams: Sequence[np.ndarray] | None,
-    estimate_rig: bool,
-) -> tuple[np.ndarray, ...]:
-    if cam0_T_cams is None:
-        if n_cam > 1 and not estimate_rig:
-            raise InputError("cam0_T_cams: a rig needs each camera's pose in cam0, or estimate_rig=True")
-        return start_rig(pnp, n_cam) if n_cam > 1 else (np.eye(4),)
-    if len(cam0_T_cams) != n_cam:
-        raise InputError(f"cam0_T_cams: expected one per camera ({n_cam}), got {len(cam0_T_cams)}")
-    rig0 = tuple(se3.check_se3(T, f"cam0_T_cams[{k}]") for k, T in enumerate(cam0_T_cams))
-    if not np.allclose(rig0[0], np.eye(4), atol=1e-12):
-        raise InputError("cam0_T_cams[0]: cam0 in cam0 must be the identity")
-    return rig0
-
-
 def _check_dof(
     dof: int | None, P_seen: np.ndarray, configuration: Configuration, constraint: VerticalConstraint | None
 ) -> tuple[int, VerticalConstraint | None]:
@@ -169,22 +157,6 @@ def _check_dof(
                 "and its sigma_m: the height is unobservable from motion (docs/four-dof.md)"
             )
     return dof, constraint
-
-
-def _flatten_views(
-    views: list[list[tuple[np.ndarray, np.ndarray] | None]], n: int, n_cam: int
-) -> list[Views]:
-    data = []
-    for k in range(n_cam):
-        rows = [(i, v) for i in range(n) if (v := views[i][k]) is not None]
-        data.append(
-            Views(
-                frame=np.concatenate([np.full(len(v[1]), i) for i, v in rows]) if rows else np.zeros(0, int),
-                points=np.concatenate([v[0] for _, v in rows]) if rows else np.zeros((0, 3)),
-                uv=np.concatenate([v[1] for _, v in rows]) if rows else np.zeros((0, 2)),
-            )
-        )
-    return data
 
 
 def bundle_adjust(
@@ -272,10 +244,13 @@ def bundle_adjust(
         corners alone say a PnP pose is good to (docs/noise-estimation.md#per-view-pose-errors).
         Off by default: per frame it has the same six degrees of freedom as the robot correction, and
         the variance components then split a frame's error between the two arbitrarily.
-    covariance : {"model", "model_or_jackknife"}
+    covariance : {"model", "model_or_jackknife", "model_or_exact_jackknife"}
         The reported covariance: ``inv(J^T J)``, or that scaled up to a delete-a-block jackknife's over
-        frames where the jackknife's is larger (:mod:`handeye_cli.core.solve.bundle_jackknife`: up to
-        ``jackknife_blocks`` exact refits by this same estimator, each warm-started from the solution).
+        frames where the jackknife's is larger (:mod:`handeye_cli.core.solve.bundle_jackknife`, up to
+        ``jackknife_blocks`` folds). ``model_or_jackknife``: each fold one Gauss-Newton step from the
+        solution with the noise re-estimated on the linearised rows
+        (:mod:`handeye_cli.core.solve.bundle_linear`; exact refits with a ``residual_loss``);
+        ``model_or_exact_jackknife``: each fold an exact refit by this same estimator, warm-started.
     jackknife_blocks : int
         Most blocks of frames in that jackknife (each frame its own block up to this many).
 
@@ -318,7 +293,7 @@ def bundle_adjust(
     pnp, pnp_sigma = pnp_starts(views, cameras, n)
     sigma_estimated = corner_sigma_px is None
     corner_sigma_px = pnp_sigma if corner_sigma_px is None else float(corner_sigma_px)
-    rig0 = _rig_start(pnp, n_cam, cam0_T_cams, estimate_rig)
+    rig0 = rig_start(pnp, n_cam, cam0_T_cams, estimate_rig)
 
     seen = np.array([any(v is not None for v in row) for row in views])
     if seen.sum() < 3:
@@ -348,7 +323,7 @@ def bundle_adjust(
         P=P,
         configuration=configuration,
         cameras=cameras,
-        data=_flatten_views(views, n, n_cam),
+        data=flatten_views(views, n, n_cam),
         rig0=rig0,
         X0=X0,
         Y0=Y0,
@@ -404,6 +379,8 @@ def bundle_adjust(
             problem.frame_weight = frames.weights  # solve again with the new weights
         return res.fun, res.jac, cov_full, (res, cov_full, split_sigmas, used, frames)
 
+    rounds = ComponentRounds(n, floors)
+
     with single_thread_blas():
         if estimate_noise:
             noise, state = estimate_components(
@@ -413,6 +390,8 @@ def bundle_adjust(
                 floors=floors,
                 settled=_settled,
                 row_weights=lambda state: problem.row_weights_for(state[3]),
+                redundancy=rounds.redundancy,
+                update=rounds.settle,
             )
         else:
             _, J, cov_full, state = solve_once(given)
@@ -432,7 +411,17 @@ def bundle_adjust(
     if covariance == "model":
         return with_covariance(out, None, covariance)
 
-    def refit(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    refits = _fold_refits(covariance, residual_loss)
+    sums = rounds.sums_of(state) if refits == "linearised" else None
+
+    def refit_linearised(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # one Gauss-Newton step from the solution on the frames kept, the noise re-estimated on the rows
+        assert sums is not None
+        return linearised_refit(
+            sums, res.x, sigmas_of(problem, split_sigmas), keep, estimate_noise=estimate_noise, floors=floors
+        )
+
+    def refit_exact(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # the same estimator on the frames kept, started at the full solution and (when estimated) its noise
         corner_px = float(np.median(out.corner_sigma_px_per_camera)) if estimate_noise else corner_sigma_px
         fold = bundle_adjust(
@@ -447,8 +436,16 @@ def bundle_adjust(
         )  # fmt: skip
         return fold.X, fold.Y
 
-    jackknife = frame_jackknife(refit, seen, out.X, out.Y, out.covariance, jackknife_blocks)
+    refit = refit_linearised if refits == "linearised" else refit_exact
+    jackknife = frame_jackknife(refit, seen, out.X, out.Y, out.covariance, jackknife_blocks, refits)
     return with_covariance(out, jackknife, covariance)
+
+
+def _fold_refits(covariance: str, residual_loss: str) -> str:
+    """How the frame jackknife's folds are solved: linearised, but exactly with a robust loss on every row
+    (which is not a row scaling of the whitened rows) or when asked for."""
+    refits = JACKKNIFE_FOLDS[covariance]
+    return "exact" if refits == "linearised" and residual_loss != "linear" else refits
 
 
 #: Reweighting stops when no frame's weight changes by more than this between two solves.

@@ -16,7 +16,10 @@ every direction the larger of the two (:func:`dominating`). A single factor on t
 (``max(1, k)``, ``k = trace(inv(cov_model) cov_jackknife) / 12``, the pose-pair refinement's rule,
 reported as ``jackknife_factor``) is too small where the excess lies in a few directions: on ViSP
 the whitened jackknife's eigenvalues are 261, 79 and 15 against a mean of 30. Each refit starts
-from the full solution and its noise estimate (a warm start).
+from the full solution and its noise estimate (a warm start). The refit is the caller's: the bundle's
+default is linearised (:func:`handeye_cli.core.solve.bundle_linear.linearised_refit`, one Gauss-Newton
+step with the fold's variance components re-estimated on the linearised rows), its exact form a full
+re-solve (``covariance="model_or_exact_jackknife"``).
 """
 
 from __future__ import annotations
@@ -40,8 +43,11 @@ __all__ = [
     "left_delta",
 ]
 
-#: The covariance the bundle reports: its model's, or that scaled up to the frame jackknife's.
-COVARIANCES: tuple[str, ...] = ("model", "model_or_jackknife")
+#: The covariance the bundle reports: its model's, or that scaled up to the frame jackknife's (linearised folds,
+#: :mod:`handeye_cli.core.solve.bundle_linear`), or to the jackknife's of exact refits.
+COVARIANCES: tuple[str, ...] = ("model", "model_or_jackknife", "model_or_exact_jackknife")
+#: Covariances that form a frame jackknife, and how its folds are solved.
+JACKKNIFE_FOLDS = {"model_or_jackknife": "linearised", "model_or_exact_jackknife": "exact"}
 #: Most blocks of frames (each one exact refit): every frame its own block up to this many frames. The mean
 #: variance ratio over 12 parameters from 10 blocks has a relative sd of about sqrt(2 / (9 * 12)) = 0.14 if
 #: the parameters were independent, more for the correlated ones here: enough to tell 1 from 4.
@@ -66,12 +72,16 @@ class FrameJackknife:
         Blocks refitted.
     reason : str
         Why there is no jackknife (empty when there is).
+    refits : str
+        How the folds were solved: ``exact`` (the estimator re-run) or ``linearised`` (one Gauss-Newton
+        step from the solution, the noise re-estimated on the linearised rows).
     """
 
     covariance: np.ndarray | None
     factor: float
     folds: int
     reason: str = ""
+    refits: str = "exact"
 
 
 def frame_blocks(seen: np.ndarray, blocks: int) -> list[np.ndarray]:
@@ -92,6 +102,7 @@ def frame_jackknife(
     Y: np.ndarray,
     cov_model: np.ndarray,
     blocks: int = CORNER_JACKKNIFE_BLOCKS,
+    refits: str = "exact",
 ) -> FrameJackknife:
     """Delete-a-block jackknife of X and Y over frames (module docstring).
 
@@ -108,6 +119,8 @@ def frame_jackknife(
         The model's covariance; its first 12 rows are X's and Y's.
     blocks : int
         Most blocks (:data:`CORNER_JACKKNIFE_BLOCKS`).
+    refits : str
+        What ``refit`` is, in words (``exact`` or ``linearised``), reported in the outcome.
 
     Returns
     -------
@@ -120,7 +133,7 @@ def frame_jackknife(
     n_seen = int(seen.sum())
     if len(groups) < MIN_BLOCKS or n_seen - max(len(g) for g in groups) < MIN_FOLD_FRAMES:
         return FrameJackknife(
-            None, float("nan"), 0, f"{n_seen} frames with corners: too few to leave any out"
+            None, float("nan"), 0, f"{n_seen} frames with corners: too few to leave any out", refits
         )
     deltas = []
     everything = np.arange(seen.size)
@@ -131,11 +144,13 @@ def frame_jackknife(
         except HandeyeError as err:
             frames = ", ".join(str(int(i)) for i in b)
             return FrameJackknife(
-                None, float("nan"), 0, f"without frame(s) {frames} it cannot be solved: {err}"
+                None, float("nan"), 0, f"without frame(s) {frames} it cannot be solved: {err}", refits
             )
         deltas.append(np.concatenate([left_delta(Xb, X), left_delta(Yb, Y)]))
     cov = jackknife_spread(np.stack(deltas))
-    return FrameJackknife(cov, jackknife_factor(np.asarray(cov_model)[:12, :12], cov), len(groups))
+    return FrameJackknife(
+        cov, jackknife_factor(np.asarray(cov_model)[:12, :12], cov), len(groups), refits=refits
+    )
 
 
 def dominating(cov_model: np.ndarray, cov_jackknife: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

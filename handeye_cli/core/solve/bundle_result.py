@@ -140,7 +140,7 @@ def with_covariance(out: BundleResult, jackknife: FrameJackknife | None, method:
     from handeye_cli.core.solve.bundle_jackknife import dominating
 
     cov = out.covariance
-    formed = method == "model_or_jackknife" and jackknife is not None and jackknife.covariance is not None
+    formed = method != "model" and jackknife is not None and jackknife.covariance is not None
     ratios = np.full(12, np.nan)
     if formed:
         assert jackknife is not None and jackknife.covariance is not None
@@ -157,7 +157,8 @@ def with_covariance(out: BundleResult, jackknife: FrameJackknife | None, method:
         assert jackknife is not None
         words = (
             f"in every direction the larger of the model's and the frame jackknife's ({jackknife.folds} folds, "
-            f"exact refits): the jackknife's sigma is up to {np.sqrt(max(ratios.max(), 0.0)):.3g} x the model's, "
+            f"{jackknife.refits} refits): the jackknife's sigma is up to "
+            f"{np.sqrt(max(ratios.max(), 0.0)):.3g} x the model's, "
             f"{np.sqrt(jackknife.factor):.3g} x on average"
         )
     diagnostics = {**out.diagnostics, "covariance": method, "covariance_from": words}

@@ -146,3 +146,37 @@ def unobservable_words(P: np.ndarray, configuration: Configuration, constraint: 
         "together with the board's z in base: unobservable from motion on a 4-DOF robot "
         f"(docs/four-dof.md); {fix}"
     )
+
+
+def rig_start(
+    pnp: list[list[np.ndarray | None]],
+    n_cam: int,
+    cam0_T_cams: Sequence[np.ndarray] | None,
+    estimate_rig: bool,
+) -> tuple[np.ndarray, ...]:
+    """``cam0_T_camK`` per camera to start from: the given ones (checked), else from the PnP poses."""
+    if cam0_T_cams is None:
+        if n_cam > 1 and not estimate_rig:
+            raise InputError("cam0_T_cams: a rig needs each camera's pose in cam0, or estimate_rig=True")
+        return start_rig(pnp, n_cam) if n_cam > 1 else (np.eye(4),)
+    if len(cam0_T_cams) != n_cam:
+        raise InputError(f"cam0_T_cams: expected one per camera ({n_cam}), got {len(cam0_T_cams)}")
+    rig0 = tuple(se3.check_se3(T, f"cam0_T_cams[{k}]") for k, T in enumerate(cam0_T_cams))
+    if not np.allclose(rig0[0], np.eye(4), atol=1e-12):
+        raise InputError("cam0_T_cams[0]: cam0 in cam0 must be the identity")
+    return rig0
+
+
+def flatten_views(views: list[list[tuple[np.ndarray, np.ndarray] | None]], n: int, n_cam: int) -> list[Views]:
+    """Per camera, every corner of every frame it saw, concatenated (the bundle's data layout)."""
+    data = []
+    for k in range(n_cam):
+        rows = [(i, v) for i in range(n) if (v := views[i][k]) is not None]
+        data.append(
+            Views(
+                frame=np.concatenate([np.full(len(v[1]), i) for i, v in rows]) if rows else np.zeros(0, int),
+                points=np.concatenate([v[0] for _, v in rows]) if rows else np.zeros((0, 3)),
+                uv=np.concatenate([v[1] for _, v in rows]) if rows else np.zeros((0, 2)),
+            )
+        )
+    return data

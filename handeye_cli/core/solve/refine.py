@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from handeye_cli.core import se3
-from handeye_cli.core.chain import cam_T_target, perturb
+from handeye_cli.core.chain import perturb
 from handeye_cli.core.names import Configuration
 from handeye_cli.core.solve import axis_sigmas
 from handeye_cli.core.solve.crlb import PairProblem, whitening  # noqa: F401 (re-exported)
@@ -61,6 +61,7 @@ from handeye_cli.core.solve.refine_model import (  # noqa: F401 (re-exported)
     Linearised,
     _components,
     component_terms,
+    component_terms_factored,
     data_covariance,
     height_row,
     jackknife_blocks,
@@ -70,11 +71,14 @@ from handeye_cli.core.solve.refine_model import (  # noqa: F401 (re-exported)
     linearise,
     normal_equations,
     residual_covariance,
+    residual_poses,
     robust_weights,
     robust_weights_of_norms,
     sandwich_covariance,
+    spd_inverse,
     update_components,
     weighted_cost,
+    weighted_products,
     whitened_norms,
 )
 from handeye_cli.core.solve.vertical import VerticalConstraint
@@ -214,43 +218,65 @@ class _Solver:
         self.w = np.ones(P.shape[0])
         self.scale = 1.0
         self.lam = 1e-6
+        self.at: tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]] | None = None  # X, Y, (E, e)
 
-    def linearise(self) -> Linearised:
-        return linearise(self.P, self.C_inv, self.cfg, self.X, self.Y, self.dof, self.constraint, self.source)
+    def linearise(self, near: Linearised | None = None) -> Linearised:
+        """The residuals and Jacobians at the current X and Y. ``near``: a linearisation at a point less than
+        ``FULL_SETTLED_FRACTION`` sigma away, whose Jacobians are kept (they change by that step over the
+        lever arms, parts per million), with the residuals the last step formed here."""
+        # the residuals at the current X and Y when the last step computed them (a pass over the poses fewer)
+        at = self.at if self.at is not None and self.at[0] is self.X and self.at[1] is self.Y else None
+        if near is not None and at is not None:
+            h, g = (None, None)
+            if self.dof == 4:
+                h, g = height_row(self.constraint, self.source or "", self.P, self.X, self.Y)
+            return Linearised(e=at[2][1], J=near.J, J_P=near.J_P, height=h, height_grad=g)
+        return linearise(
+            self.P, self.C_inv, self.cfg, self.X, self.Y, self.dof, self.constraint, self.source,
+            E_e=None if at is None else at[2],
+        )  # fmt: skip
 
-    def weigh(
-        self, lin: Linearised, components: bool = True
-    ) -> tuple[dict[str, np.ndarray] | None, np.ndarray]:
-        """The residuals' inverse covariances at the current sigmas and their robust weights (and the
-        variance components' unit covariances, for their update, when asked: None otherwise)."""
-        Q = _components(lin, self.cam_cov, self.cam_model, self.dof, self.cam_R) if components else None
+    def weigh(self, lin: Linearised) -> np.ndarray:
+        """The residuals' inverse covariances at the current sigmas; sets the robust weights from them."""
         S = residual_covariance(lin, self.cam_cov, self.cam_model, self.dof, self.cam_R, self.theta)
-        Pw = np.linalg.inv(S)
-        Pw = 0.5 * (Pw + np.swapaxes(Pw, 1, 2))
+        Pw = spd_inverse(S)
         self.w, self.scale = robust_weights_of_norms(whitened_norms(lin.e, Pw), 6, self.loss, self.f_scale)
-        return Q, Pw
+        return Pw
+
+    def terms(
+        self, lin: Linearised, Pw: np.ndarray, N_inv: np.ndarray, products: tuple[np.ndarray, np.ndarray]
+    ) -> dict[str, tuple[float, float, float]]:
+        """The variance components' ``(Omega, rows, r)`` at the current sigmas (:func:`update_components`)."""
+        return component_terms_factored(
+            lin, self.cam_cov, self.cam_model, self.dof, self.cam_R, self.theta, Pw, self.w, N_inv, products
+        )
 
     def step(self, lin: Linearised, Pw: np.ndarray, N: np.ndarray, b: np.ndarray, N_inv: np.ndarray) -> float:
         """One Levenberg-Marquardt step at fixed weights; returns the largest move over its sigma."""
         cost0 = _cost(lin.e, Pw, self.w, lin.height)
         D = np.diag(np.diag(N))
         delta = np.zeros(12)
+        sd = np.sqrt(np.abs(np.diag(N_inv)))
+        sd = np.where(sd > 0, sd, 1.0)
         for _ in range(30):
             try:
                 delta = -np.linalg.solve(N + self.lam * D, b)
             except np.linalg.LinAlgError:
                 delta = np.zeros(12)
             X, Y = perturb(self.X, delta[:6]), perturb(self.Y, delta[6:])
-            e = se3.log_se3(self.C_inv @ cam_T_target(self.cfg, X, Y, self.P))
+            E, e = residual_poses(self.C_inv, self.cfg, X, Y, self.P)
             h = height_row(self.constraint, self.source or "", self.P, X, Y)[0] if self.dof == 4 else None
-            if _cost(e, Pw, self.w, h) <= cost0 or not np.any(delta):
+            # a move below STEP_RTOL of its sigma is taken whatever the cost: its change is round-off (a
+            # noise-free set at its optimum), and damping it again and again would only repeat the pass
+            tiny = float(np.max(np.abs(delta) / sd)) < STEP_RTOL
+            if tiny or _cost(e, Pw, self.w, h) <= cost0 or not np.any(delta):
                 self.X, self.Y, self.lam = X, Y, max(self.lam / 10.0, 1e-12)
+                self.at = (X, Y, (E, e))
                 break
             self.lam *= 10.0
         else:
             delta = np.zeros(12)
-        sd = np.sqrt(np.abs(np.diag(N_inv)))
-        return float(np.max(np.abs(delta) / np.where(sd > 0, sd, 1.0)))
+        return float(np.max(np.abs(delta) / sd))
 
 
 def _subsample(n: int) -> np.ndarray | None:
@@ -377,15 +403,14 @@ def refine(
     settled, status, sd_before, iteration = 0, 0, None, 0
     for iteration in range(1, max_iterations + 1):  # noqa: B007 (reported)
         lin = s.linearise()
-        Q, Pw = s.weigh(lin, components=estimate_noise)
-        N, b = _normal(lin, Pw, s.w)
+        Pw = s.weigh(lin)
+        products = weighted_products(lin, Pw, s.w)
+        N, b = _normal(lin, Pw, s.w, products)
         N_inv = np.linalg.pinv(N)
-        theta = s.theta
-        if (
-            Q is not None
-        ):  # estimate_noise: the sigmas at the current X, Y; the step below uses the previous ones
+        if estimate_noise:  # the sigmas at the current X, Y; the step below uses the previous ones
+            terms = s.terms(lin, Pw, N_inv, products)
             s.theta, redundancy, estimated = update_components(
-                lin, Q, theta, Pw, s.w, N_inv, given, floors, frozen
+                lin, None, s.theta, Pw, s.w, N_inv, given, floors, frozen, terms=terms
             )
         moved = s.step(lin, Pw, N, b, N_inv)
         sd = np.sqrt(np.abs(np.diag(N_inv)))
@@ -412,7 +437,7 @@ def refine(
         iteration += start.diagnostics["iterations"]
     if polish:  # the minimum at the final sigmas and weights, to STEP_RTOL of its sigma
         lin = s.linearise()
-        _, Pw = s.weigh(lin, components=False)
+        Pw = s.weigh(lin)
         for _ in range(10):
             N, b = _normal(lin, Pw, s.w)
             if s.step(lin, Pw, N, b, np.linalg.pinv(N)) < (
@@ -420,8 +445,9 @@ def refine(
             ):
                 break
             lin = s.linearise()
-    lin = s.linearise()
-    _, Pw = s.weigh(lin, components=False)
+    # a large set that settled: the last iteration's Jacobians, 0.05 sigma away, with the residuals here
+    lin = s.linearise(near=lin if not polish else None)
+    Pw = s.weigh(lin)
     N, _ = _normal(lin, Pw, s.w)
     eig = np.linalg.eigvalsh(N)
     if not eig[0] > 1e-14 * eig[-1]:

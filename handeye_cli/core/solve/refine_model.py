@@ -17,6 +17,7 @@ import numpy as np
 from handeye_cli.core import se3
 from handeye_cli.core.chain import cam_T_target
 from handeye_cli.core.names import Configuration
+from handeye_cli.core.solve.refine_shrink import SHRINK_PAIRS, shrink_camera_axes
 
 #: Smallest sigma taken from the data, as a fraction of the stated one (noise-free poses).
 MIN_SIGMA_FRACTION = 1e-3
@@ -85,6 +86,26 @@ def height_row(
     return (predicted - getattr(constraint, source)) / sigma, g / sigma
 
 
+def residual_poses(
+    C_inv: np.ndarray, configuration: Configuration, X: np.ndarray, Y: np.ndarray, P: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``E_i = inv(C_i) C_pred_i`` and ``e_i = log(E_i)`` ``[rotvec, t]`` of every pose."""
+    E = C_inv @ cam_T_target(configuration, X, Y, P)
+    return E, se3.log_se3(E)
+
+
+def _d_adjoint(
+    Jri: np.ndarray, R_E: np.ndarray, R: np.ndarray, t: np.ndarray, out: np.ndarray, sign: float
+) -> None:
+    """``out = sign diag(Jri, R_E) Ad_(R, t)`` (N, 6, 6) in 3 x 3 blocks: ``[[Jri R, 0], [R_E skew(t) R, R_E R]]``,
+    ``R_E skew(t) R = skew(R_E t) R_E R``; ``R``, ``t`` one transform or one per pose."""
+    RER = R_E @ R
+    out[:, :3, :3] = sign * (Jri @ R)
+    out[:, :3, 3:] = 0.0
+    out[:, 3:, 3:] = sign * RER
+    out[:, 3:, :3] = _skew(sign * (R_E @ t[..., None])[..., 0]) @ RER
+
+
 def linearise(
     P: np.ndarray,
     C_inv: np.ndarray,
@@ -94,29 +115,29 @@ def linearise(
     dof: int,
     constraint: Any = None,
     source: str | None = None,
+    E_e: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Linearised:
     """``e_i`` and its Jacobians over left perturbations of X, Y and each robot pose (module docstring).
+
+    ``E_e``: ``(E, e)`` at this X and Y when the caller has them (the step that moved there), not formed again.
 
     With ``E_i = inv(C_i) C_pred_i`` and ``E' = E (I + delta)``: eye-to-hand ``delta = Ad_inv(P Y) (Delta_P - Delta_X)``
     and ``Ad_inv(Y) Delta_Y``; eye-in-hand ``-Ad_inv(Y) P Delta_X``, ``Ad_inv(Y) (Delta_Y - Delta_P)``.
     ``rotvec`` moves by the right Jacobian's inverse, ``t_E`` by ``R_E``.
     """
-    E = C_inv @ cam_T_target(configuration, X, Y, P)
-    e = se3.log_se3(E)
-    D = np.zeros(E.shape[:-2] + (6, 6))
-    D[:, :3, :3] = _right_jacobian_inverse(e[:, :3])
-    D[:, 3:, 3:] = E[:, :3, :3]
+    E, e = E_e if E_e is not None else residual_poses(C_inv, configuration, X, Y, P)
+    # D = diag(Jr^-1(e_rot), R_E) times Ad_T tw(t) = Ad_(T (I, t)), formed block by block (_d_adjoint)
+    Jri, R_E = _right_jacobian_inverse(e[:, :3]), E[:, :3, :3]
     Y_inv = se3.invert_T(Y)
+    A = se3.invert_T(P @ Y) if configuration is Configuration.eye_to_hand else Y_inv @ P  # A_P or -A_X
+    J = np.empty(e.shape[:1] + (6, 12))
+    _d_adjoint(Jri, R_E, A[:, :3, :3], A[:, :3, 3] + A[:, :3, :3] @ X[:3, 3], J[:, :, :6], -1.0)
+    _d_adjoint(Jri, R_E, Y_inv[:3, :3], Y_inv[:3, 3] + Y_inv[:3, :3] @ Y[:3, 3], J[:, :, 6:], 1.0)
+    J_P = np.empty(e.shape[:1] + (6, 6))
     if configuration is Configuration.eye_to_hand:
-        A_P = _adjoint(se3.invert_T(P @ Y))
-        A_X, A_Y = -A_P, _adjoint(Y_inv)
+        _d_adjoint(Jri, R_E, A[:, :3, :3], A[:, :3, 3] + (A[:, :3, :3] @ P[:, :3, 3:])[..., 0], J_P, 1.0)
     else:
-        A_Y = _adjoint(Y_inv)
-        A_X, A_P = -_adjoint(Y_inv @ P), -A_Y
-    J = np.concatenate(
-        [D @ A_X @ _twist_of_perturbation(X[:3, 3]), D @ A_Y @ _twist_of_perturbation(Y[:3, 3])], -1
-    )
-    J_P = D @ (A_P @ _twist_of_perturbation(P[:, :3, 3]))
+        _d_adjoint(Jri, R_E, Y_inv[:3, :3], Y_inv[:3, 3] + P[:, :3, 3] @ Y_inv[:3, :3].T, J_P, -1.0)
     if dof == 4:
         J_P = J_P[..., [3, 4, 5, 2]]  # [d_x, d_y, d_z, yaw]
     h, g = height_row(constraint, source or "", P, X, Y) if dof == 4 else (None, None)
@@ -189,19 +210,72 @@ def residual_covariance(
     return np.asarray(0.5 * (S + np.swapaxes(S, 1, 2)))
 
 
+#: Poses inverted together by :func:`spd_inverse` (a block of 6 x 6 x 8,192 doubles stays in the cache).
+_INVERSE_BLOCK = 8192
+
+
+def spd_inverse(S: np.ndarray) -> np.ndarray:
+    """``inv(S_i)`` of a stack of symmetric positive-definite matrices (N, k, k), by Cholesky, elementwise over
+    the poses (three times faster than ``np.linalg.inv`` at k = 6, and symmetric); ``np.linalg.inv`` of the
+    stack when one is not positive definite."""
+    n = S.shape[0]
+    out = np.empty_like(S, dtype=float)
+    for start in range(0, n, _INVERSE_BLOCK):
+        A = np.ascontiguousarray(np.moveaxis(S[start : start + _INVERSE_BLOCK], 0, -1))  # (k, k, block)
+        inv = _cholesky_inverse(A)
+        if inv is None:
+            Pw = np.linalg.inv(S)
+            return np.asarray(0.5 * (Pw + np.swapaxes(Pw, 1, 2)))
+        out[start : start + _INVERSE_BLOCK] = np.moveaxis(inv, -1, 0)
+    return out
+
+
+def _cholesky_inverse(A: np.ndarray) -> np.ndarray | None:
+    """``inv(A)`` of (k, k, m) matrices laid out element by element: ``S = L L^T``, ``W = inv(L)``,
+    ``inv(S) = W^T W``; None when one is not positive definite."""
+    k = A.shape[0]
+    L: list[list[Any]] = [[None] * k for _ in range(k)]  # L[j][j] holds 1 / L_jj
+    for j in range(k):
+        d = A[j, j] - sum(L[j][m] * L[j][m] for m in range(j))
+        if not np.all(d > 0):
+            return None
+        L[j][j] = 1.0 / np.sqrt(d)
+        for i in range(j + 1, k):
+            L[i][j] = (A[i, j] - sum(L[i][m] * L[j][m] for m in range(j))) * L[j][j]
+    W: list[list[Any]] = [[None] * k for _ in range(k)]
+    for i in range(k):
+        W[i][i] = L[i][i]
+        for j in range(i):
+            W[i][j] = -L[i][i] * sum(L[i][m] * W[m][j] for m in range(j, i))
+    out = np.empty_like(A)
+    for i in range(k):
+        for j in range(i + 1):
+            out[i, j] = out[j, i] = sum(W[m][i] * W[m][j] for m in range(i, k))
+    return out
+
+
 def whitened_norms(e: np.ndarray, Pw: np.ndarray) -> np.ndarray:
     """``e_i^T inv(S_i) e_i`` per pose (N,), ``Pw = inv(S)``: the squared whitened residual."""
     return np.asarray(np.einsum("ni,nij,nj->n", e, Pw, e))
 
 
-def normal_equations(lin: Linearised, Pw: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``N = sum w J^T S^-1 J`` (+ height) and ``b = sum w J^T S^-1 e``: one batched 6x6 product and one GEMM."""
+def weighted_products(lin: Linearised, Pw: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``w P`` (N, 6, 6) and ``w P J`` (N, 6, 12) per pose, ``P = inv(S)``: formed once for the normal
+    equations and the variance components (the weights on the 6 x 6 factor, not on the (N, 6, 12) product)."""
+    wPw = Pw if np.all(w == 1.0) else w[:, None, None] * Pw
+    return wPw, wPw @ lin.J
+
+
+def normal_equations(
+    lin: Linearised, Pw: np.ndarray, w: np.ndarray, products: tuple[np.ndarray, np.ndarray] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``N = sum w J^T S^-1 J`` (+ height) and ``b = sum w J^T S^-1 e``: one batched 6x6 product and one GEMM
+    (``products``: :func:`weighted_products`, when the caller has them)."""
     n = lin.J.shape[0]
-    PJ = Pw @ lin.J  # (N, 6, 12)
-    wJ = (w[:, None, None] * lin.J).reshape(6 * n, 12)
-    N = wJ.T @ PJ.reshape(6 * n, 12)
+    PJ = (products or weighted_products(lin, Pw, w))[1].reshape(6 * n, 12)  # w P J
+    N = lin.J.reshape(6 * n, 12).T @ PJ
     N = 0.5 * (N + N.T)
-    b = PJ.reshape(6 * n, 12).T @ (w[:, None] * lin.e).reshape(6 * n)  # Pw symmetric: (Pw J)^T e = J^T Pw e
+    b = PJ.T @ lin.e.reshape(6 * n)  # Pw symmetric: (w Pw J)^T e = J^T w Pw e
     if lin.height is not None and lin.height_grad is not None:
         N = N + np.outer(lin.height_grad, lin.height_grad)
         b = b + lin.height_grad * lin.height
@@ -227,17 +301,67 @@ def component_terms(
     ``sum_i trace(N_inv J_i^T P_i S_g,i P_i J_i) = sum_i <S_g,i, H_i>`` with ``H_i = P_i J_i N_inv J_i^T P_i``,
     formed once for every component (one GEMM and one batched product), then an elementwise sum each.
     """
-    n = lin.J.shape[0]
-    Pe = w[:, None] * np.einsum("nij,nj->ni", Pw, lin.e)  # w P e per pose
-    PJ = w[:, None, None] * (Pw @ lin.J)  # w P J per pose
-    H = (PJ.reshape(6 * n, 12) @ N_inv).reshape(n, 6, 12) @ np.swapaxes(PJ, 1, 2)
-    wPw = w[:, None, None] * Pw
+    Pe, wPw, H = _redundancy_parts(lin, Pw, w, N_inv)
     out = {}
     for g, Qg in Q.items():
         s2 = theta[g] ** 2
         omega = s2 * float(np.einsum("ni,nij,nj->", Pe, Qg, Pe))
         rows = s2 * float(np.einsum("nij,nij->", wPw, Qg))  # Pw, Q symmetric: trace(Pw Q)
         out[g] = (omega, rows, rows - s2 * float(np.einsum("nij,nij->", H, Qg)))
+    return out
+
+
+def _redundancy_parts(
+    lin: Linearised,
+    Pw: np.ndarray,
+    w: np.ndarray,
+    N_inv: np.ndarray,
+    products: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``w P e`` (N, 6), ``w P`` and ``H = w P J inv(N) J^T P w`` (N, 6, 6) of :func:`component_terms`."""
+    n = lin.J.shape[0]
+    wPw, PJ = products or weighted_products(lin, Pw, w)
+    Pe = (wPw @ lin.e[..., None])[..., 0]
+    H = (PJ.reshape(6 * n, 12) @ N_inv).reshape(n, 6, 12) @ np.swapaxes(PJ, 1, 2)
+    return Pe, wPw, H
+
+
+def component_terms_factored(  # noqa: PLR0913 (the components' factors and the fit's state)
+    lin: Linearised,
+    cam_cov: np.ndarray | None,
+    cam_model: str,
+    dof: int,
+    cam_R: np.ndarray | None,
+    theta: dict[str, float],
+    Pw: np.ndarray,
+    w: np.ndarray,
+    N_inv: np.ndarray,
+    products: tuple[np.ndarray, np.ndarray] | None = None,
+) -> dict[str, tuple[float, float, float]]:
+    """:func:`component_terms` of :func:`_components`' components from their factors, no dense 6 x 6 per
+    component formed: a camera block ``R^T diag(a) R`` gives ``x^T Q x = sum a (R x)^2`` and
+    ``<A, Q> = sum a diag(R A R^T)``, a robot one ``Jg Jg^T`` gives ``|Jg^T x|^2`` and ``sum Jg * (A Jg)``."""
+    if cam_cov is not None:
+        return component_terms(lin, _components(lin, cam_cov, cam_model, dof, cam_R), theta, Pw, w, N_inv)
+    Pe, wPw, H = _redundancy_parts(lin, Pw, w, N_inv, products)
+    R = np.asarray(cam_R)
+    out = {}
+    for k in (0, 3):
+        b = slice(k, k + 3)
+        quad = np.sum((R @ Pe[:, b, None])[..., 0] ** 2, axis=0)  # (3,): sum over poses of (R x)_a^2
+        diag_P = np.einsum("nab,nab->a", R @ wPw[:, b, b], R)  # sum over poses of diag(R A R^T)
+        diag_H = np.einsum("nab,nab->a", R @ H[:, b, b], R)
+        for g, j, axes in _CAM_GROUPS[cam_model]:
+            if j == k:
+                s2, a = theta[g] ** 2, np.asarray(axes, float)
+                rows = s2 * float(a @ diag_P)
+                out[g] = (s2 * float(a @ quad), rows, rows - s2 * float(a @ diag_H))
+    rot, trans = (slice(0, 3), slice(3, 6)) if dof == 6 else (slice(3, 4), slice(0, 3))
+    for g, sl in (("robot_rad", rot), ("robot_m", trans)):
+        Jg, s2 = lin.J_P[..., sl], theta[g] ** 2
+        rows = s2 * float(np.sum(Jg * (wPw @ Jg)))
+        omega = s2 * float(np.sum(np.einsum("nkj,nk->nj", Jg, Pe) ** 2))
+        out[g] = (omega, rows, rows - s2 * float(np.sum(Jg * (H @ Jg))))
     return out
 
 
@@ -358,7 +482,7 @@ def robust_weights_of_norms(q: np.ndarray, k: int, loss: str, f_scale: float) ->
 
 def update_components(
     lin: Linearised,
-    Q: dict[str, np.ndarray],
+    Q: dict[str, np.ndarray] | None,
     theta: dict[str, float],
     Pw: np.ndarray,
     w: np.ndarray,
@@ -366,6 +490,7 @@ def update_components(
     given: dict[str, float],
     floors: dict[str, float],
     frozen: set[str] | None = None,
+    terms: dict[str, tuple[float, float, float]] | None = None,
 ) -> tuple[dict[str, float], dict[str, float], dict[str, bool]]:
     """One Foerstner step of every variance component (module docstring); the new sigmas, redundancies, estimated.
 
@@ -373,11 +498,14 @@ def update_components(
     longer check, e.g. a camera translation sigma at its floor beside the robot's) keeps its value and is
     added to ``frozen`` (a set, updated): reset to the stated value it would flip in and out of the
     estimate every iteration, and X and Y would never settle (the bundle's rule, ``variance.py``).
+    The ``camera_axes`` pairs (tilt / roll, lateral / depth) are then shrunk toward their common value by
+    as much as their split's own sampling error allows (:func:`refine_shrink.shrink_camera_axes`).
     """
     from handeye_cli.core.solve.variance import MAX_NEWTON_POWER, MIN_REDUNDANCY, NEWTON_RANGE
 
     frozen = set() if frozen is None else frozen
-    terms = component_terms(lin, Q, theta, Pw, w, N_inv)
+    if terms is None:  # else :func:`component_terms_factored`'s, formed by the caller
+        terms = component_terms(lin, Q or {}, theta, Pw, w, N_inv)
     new, redundancy, estimated = dict(theta), {}, {}
     for g, (omega, rows, r) in terms.items():
         redundancy[g] = r
@@ -391,4 +519,6 @@ def update_components(
             min(0.5 * (1.0 + rows / r), MAX_NEWTON_POWER) if 1 / NEWTON_RANGE < ratio < NEWTON_RANGE else 1.0
         )
         new[g], estimated[g] = max(theta[g] * ratio ** (0.5 * power), floors[g]), True
+    if any(g in terms for g, _ in SHRINK_PAIRS):
+        new = shrink_camera_axes(new, redundancy, estimated, floors)
     return new, redundancy, estimated

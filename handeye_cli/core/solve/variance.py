@@ -129,6 +129,8 @@ def estimate_components(
     row_weights: Callable[[Any], np.ndarray] | None = None,
     max_iterations: int = VCE_MAX_ITERATIONS,
     rtol: float = VCE_RTOL,
+    redundancy: Callable[[Any], dict[str, float]] | None = None,
+    update: Callable[[Any, dict[str, float], dict[str, bool], set[str]], dict[str, float]] | None = None,
 ) -> tuple[ComponentEstimate, Any]:
     """Iterate solve and ``sigma_g^2 <- sigma_g^2 Omega_g / r_g`` until the sigmas settle.
 
@@ -158,6 +160,15 @@ def estimate_components(
         ``row_weights(state) -> (m,)``: the robust weight of every row in that round's solve (an
         iteratively reweighted loss); each group's sigma then comes from its weighted rows
         (:func:`group_redundancy`).
+    redundancy : callable, optional
+        ``redundancy(state) -> {group: r_g}``: the redundancies from the caller's own structure (the corner
+        bundle's block-arrow blocks), instead of :func:`group_redundancy` on ``J`` and ``cov``.
+    update : callable, optional
+        ``update(state, sigmas, estimated, frozen) -> sigmas``: the next round's sigmas in place of one
+        :func:`update_components` step (``estimated``, ``frozen`` to be updated as it does): the corner
+        bundle iterates the update on its linearised rows until it settles
+        (:func:`handeye_cli.core.solve.bundle_linear.settle_components`), so that each solve jumps
+        to about where a dozen plain rounds would go. The fixed point, and the stopping test, are the same.
 
     Returns
     -------
@@ -171,7 +182,13 @@ def estimate_components(
     iterations = 0
     estimated = {g: False for g in groups}
     frozen: set[str] = set()
-    redundancy: dict[str, float] = {}
+    redundancy_of: dict[str, float] = {}
+
+    def redundancies(J: Any, cov: Any, state: Any, weights: np.ndarray | None) -> dict[str, float]:
+        if redundancy is not None:
+            return redundancy(state)
+        return group_redundancy(J, cov, groups, weights)
+
     for iterations in range(1, max_iterations + 1):  # noqa: B007 (the count is reported)
         previous = state
         r, J, cov, state = solve_once(dict(sigmas))
@@ -179,28 +196,13 @@ def estimate_components(
             converged = True
             break
         weights = None if row_weights is None else row_weights(state)
-        redundancy = group_redundancy(J, cov, groups, weights)
-        new = dict(sigmas)
-        for g, rows in groups.items():
-            if g in fixed or g in frozen or redundancy[g] < MIN_REDUNDANCY:
-                # not checked by the data (any more): keep the sigma of the last round that was; a
-                # group that drops out is frozen, else it would flip in and out of the estimate
-                if g not in fixed and estimated[g]:
-                    frozen.add(g)
-                estimated[g] = False
-                continue
-            omega = float(np.sum(r[rows] ** 2))
-            # Foerstner's step sigma^2 * Omega / r converges at the rate 1 - r / n (the share of the
-            # group's rows that its own prior determines); raising the ratio to n / r would be the
-            # Newton step of that fixed point in log sigma^2 for one group alone, but the groups are
-            # coupled (a robot rotation moves the board like a translation) and it oscillates: half
-            # of it (measured: 1 % in 4 to 6 rounds), and only near the fixed point
-            ratio = omega / redundancy[g]
-            near = 1.0 / NEWTON_RANGE < ratio < NEWTON_RANGE
-            count = _row_count(rows, weights)
-            power = min(0.5 * (1.0 + count / redundancy[g]), MAX_NEWTON_POWER) if near else 1.0
-            new[g] = max(sigmas[g] * ratio ** (0.5 * power), floors.get(g, 0.0))
-            estimated[g] = True
+        redundancy_of = redundancies(J, cov, state, weights)
+        omega = {g: float(np.sum(r[rows] ** 2)) for g, rows in groups.items()}
+        counts = {g: _row_count(rows, weights) for g, rows in groups.items()}
+        if update is not None:
+            new = update(state, dict(sigmas), estimated, frozen)
+        else:
+            new = update_components(sigmas, omega, redundancy_of, counts, estimated, frozen, fixed, floors)
         change = max(abs(new[g] / sigmas[g] - 1.0) for g in groups)
         sigmas = new
         if change < rtol:
@@ -209,18 +211,57 @@ def estimate_components(
     else:
         # the last update was not solved with: solve once more so that the state matches the sigmas
         r, J, cov, state = solve_once(dict(sigmas))
-        redundancy = group_redundancy(J, cov, groups, None if row_weights is None else row_weights(state))
+        redundancy_of = redundancies(J, cov, state, None if row_weights is None else row_weights(state))
     return (
         ComponentEstimate(
             sigmas=sigmas,
             given={g: float(given[g]) for g in groups},
-            redundancy=redundancy,
+            redundancy=redundancy_of,
             estimated=estimated,
             iterations=iterations,
             converged=converged,
         ),
         state,
     )
+
+
+def update_components(
+    sigmas: Mapping[str, float],
+    omega: Mapping[str, float],
+    redundancy: Mapping[str, float],
+    counts: Mapping[str, float],
+    estimated: dict[str, bool],
+    frozen: set[str],
+    fixed: Sequence[str] = (),
+    floors: Mapping[str, float] | None = None,
+) -> dict[str, float]:
+    """One round's ``sigma_g^2 <- sigma_g^2 (Omega_g / r_g)^power`` for every group (:func:`estimate_components`).
+
+    ``omega``: each group's sum of squared whitened residuals at this round's solution; ``redundancy`` its
+    ``r_g``; ``counts`` its rows (``n_g``). ``estimated`` and ``frozen`` are updated in place (a group whose
+    redundancy drops below ``MIN_REDUNDANCY`` after having been estimated is frozen at its last sigma).
+    """
+    floors = floors or {}
+    new = dict(sigmas)
+    for g in sigmas:
+        if g in fixed or g in frozen or redundancy[g] < MIN_REDUNDANCY:
+            # not checked by the data (any more): keep the sigma of the last round that was; a
+            # group that drops out is frozen, else it would flip in and out of the estimate
+            if g not in fixed and estimated[g]:
+                frozen.add(g)
+            estimated[g] = False
+            continue
+        # Foerstner's step sigma^2 * Omega / r converges at the rate 1 - r / n (the share of the
+        # group's rows that its own prior determines); raising the ratio to n / r would be the
+        # Newton step of that fixed point in log sigma^2 for one group alone, but the groups are
+        # coupled (a robot rotation moves the board like a translation) and it oscillates: half
+        # of it (measured: 1 % in 4 to 6 rounds), and only near the fixed point
+        ratio = omega[g] / redundancy[g]
+        near = 1.0 / NEWTON_RANGE < ratio < NEWTON_RANGE
+        power = min(0.5 * (1.0 + counts[g] / redundancy[g]), MAX_NEWTON_POWER) if near else 1.0
+        new[g] = max(sigmas[g] * ratio ** (0.5 * power), floors.get(g, 0.0))
+        estimated[g] = True
+    return new
 
 
 def single_thread_blas() -> contextlib.AbstractContextManager[Any]:

@@ -1,6 +1,6 @@
 """Static transform tool0 -> camera_optical_frame (flange_T_cam) from handeye.
 
-Same as: ros2 run tf2_ros static_transform_publisher --x 0.040214460491703075 --y -0.06013613478343141 --z 0.0900042292601134 --qx 0.030738502762689093 --qy 0.006176870120979742 --qz 0.7129017882377413 --qw 0.7005626531944502 --frame-id tool0 --child-frame-id camera_optical_frame
+Same as: ros2 run tf2_ros static_transform_publisher --x 0.04021444978436769 --y -0.06013612026579638 --z 0.09000421731106141 --qx 0.030738547276617595 --qy 0.006176833697080316 --qz 0.7129017605085693 --qw 0.7005626797800354 --frame-id tool0 --child-frame-id camera_optical_frame
 """
 
 from launch import LaunchDescription
@@ -14,7 +14,7 @@ def generate_launch_description():
                 package="tf2_ros",
                 executable="static_transform_publisher",
                 name="handeye_flange_t_cam",
-                arguments=["--x", "0.040214460491703075", "--y", "-0.06013613478343141", "--z", "0.0900042292601134", "--qx", "0.030738502762689093", "--qy", "0.006176870120979742", "--qz", "0.7129017882377413", "--qw", "0.7005626531944502", "--frame-id", "tool0", "--child-frame-id", "camera_optical_frame"],
+                arguments=["--x", "0.04021444978436769", "--y", "-0.06013612026579638", "--z", "0.09000421731106141", "--qx", "0.030738547276617595", "--qy", "0.006176833697080316", "--qz", "0.7129017605085693", "--qw", "0.7005626797800354", "--frame-id", "tool0", "--child-frame-id", "camera_optical_frame"],
             )
         ]
     )

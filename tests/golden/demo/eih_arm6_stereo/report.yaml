@@ -7,197 +7,197 @@ metrics:
   dof: 6
   solver: kronecker+refine
   n_poses: 15
-  loop_rot_rms_deg: 0.02952054739711168
-  loop_rot_max_deg: 0.052395300218591026
-  loop_trans_rms_mm: 0.44159509450378615
-  loop_trans_max_mm: 0.7011010783985788
-  reproj_rms_px: 0.6680333049179347
-  reproj_max_px: 1.4180414902699787
+  loop_rot_rms_deg: 0.029521020489815992
+  loop_rot_max_deg: 0.05239111260674507
+  loop_trans_rms_mm: 0.44159894902772406
+  loop_trans_max_mm: 0.7011166374457671
+  reproj_rms_px: 0.6680454679526595
+  reproj_max_px: 1.4180805706661694
   reproj_rms_px_by_camera:
-    cam0: 0.66317244300679
-    cam1: 0.6728590519533512
+    cam0: 0.6631848173252255
+    cam1: 0.6728710073806738
   n_corners: 720
   repeat_positioning:
     point: board centre (mean of the board points)
     point_in_target_m: [0.14000000000000004, 0.10000000000000002, 0.0]
     frame: base
-    rms_mm: 0.43603075501521305
-    max_mm: 0.7207670880663641
+    rms_mm: 0.4360340509613876
+    max_mm: 0.7207808213769068
   raw_orthogonality: 0.0016575723679975241
   error_vs_truth:
     source: ground truth
     flange_T_cam:
-      rot_deg: 0.01256642368152368
-      trans_mm: 0.25405485313716936
+      rot_deg: 0.01256105762778388
+      trans_mm: 0.2540378367259764
     base_T_target:
-      rot_deg: 0.022381879510354242
-      trans_mm: 0.24903218141635297
+      rot_deg: 0.02237350967935458
+      trans_mm: 0.2489974386991389
 per_pose:
 - index: 0
   source:
     file: images/cam0_0000.jpg
-  rot_deg: 0.01897779998802738
-  trans_mm: 0.5054811456550637
-  reproj_rms_px: 0.7882083722991537
-  repeat_mm: 0.49155138218968314
-  held_out_rot_deg: 0.021343981490158637
-  held_out_trans_mm: 0.5672329695978533
-  held_out_reproj_rms_px: 0.8856555579652394
-  held_out_z: 0.3423961516302365
+  rot_deg: 0.018978901766328497
+  trans_mm: 0.5054887134001074
+  reproj_rms_px: 0.7882101516556033
+  repeat_mm: 0.4915452238485761
+  held_out_rot_deg: 0.021344247052724412
+  held_out_trans_mm: 0.5672347553745163
+  held_out_reproj_rms_px: 0.8856487809389367
+  held_out_z: 0.3423879094352018
 - index: 1
   source:
     file: images/cam0_0001.jpg
-  rot_deg: 0.01930825097205339
-  trans_mm: 0.43908360435972926
-  reproj_rms_px: 0.5980160159478005
-  repeat_mm: 0.4339140197529846
-  held_out_rot_deg: 0.02312656079981505
-  held_out_trans_mm: 0.48283933860682693
-  held_out_reproj_rms_px: 0.6492908022442235
-  held_out_z: 0.043386751507150545
+  rot_deg: 0.019310231944108282
+  trans_mm: 0.4390970510603197
+  reproj_rms_px: 0.598045782382737
+  repeat_mm: 0.4339265729479685
+  held_out_rot_deg: 0.02312823422167682
+  held_out_trans_mm: 0.4828636665732341
+  held_out_reproj_rms_px: 0.6493415808767984
+  held_out_z: 0.043470914366514006
 - index: 2
   source:
     file: images/cam0_0002.jpg
-  rot_deg: 0.018225972624871817
-  trans_mm: 0.26612212402494717
-  reproj_rms_px: 0.35386431528825296
-  repeat_mm: 0.21522313242343935
-  held_out_rot_deg: 0.02071844194841669
-  held_out_trans_mm: 0.3227200524857381
-  held_out_reproj_rms_px: 0.43431201109631506
-  held_out_z: -0.6870068939039963
+  rot_deg: 0.01822920240267813
+  trans_mm: 0.2661407365965145
+  reproj_rms_px: 0.3538783541894221
+  repeat_mm: 0.21523681405794687
+  held_out_rot_deg: 0.020721950400533325
+  held_out_trans_mm: 0.3227382101986316
+  held_out_reproj_rms_px: 0.43432637903944993
+  held_out_z: -0.6869135326869724
 - index: 3
   source:
     file: images/cam0_0003.jpg
-  rot_deg: 0.021419227951367536
-  trans_mm: 0.14469850894735242
-  reproj_rms_px: 0.08425981665100378
-  repeat_mm: 0.11948800066104133
-  held_out_rot_deg: 0.022016975918288627
-  held_out_trans_mm: 0.15561735667118898
-  held_out_reproj_rms_px: 0.09245775287098328
-  held_out_z: -0.5730604354418342
+  rot_deg: 0.021417139499666317
+  trans_mm: 0.14469193444526582
+  reproj_rms_px: 0.08426529815359118
+  repeat_mm: 0.11948679721808156
+  held_out_rot_deg: 0.0220143768391806
+  held_out_trans_mm: 0.15561011805821715
+  held_out_reproj_rms_px: 0.09246559607912086
+  held_out_z: -0.5732374770793373
 - index: 4
   source:
     file: images/cam0_0004.jpg
-  rot_deg: 0.041678062514799115
-  trans_mm: 0.29266315918349645
-  reproj_rms_px: 0.3922811377197507
-  repeat_mm: 0.2816503871514599
-  held_out_rot_deg: 0.04568512885044324
-  held_out_trans_mm: 0.310785528023514
-  held_out_reproj_rms_px: 0.4153067756103105
-  held_out_z: 1.0299171550331174
+  rot_deg: 0.04168089364946984
+  trans_mm: 0.2926740451637009
+  reproj_rms_px: 0.39228662929385083
+  repeat_mm: 0.28166513814784166
+  held_out_rot_deg: 0.0456876527332451
+  held_out_trans_mm: 0.3108054387474208
+  held_out_reproj_rms_px: 0.4153197114452182
+  held_out_z: 1.0299221171822766
 - index: 5
   source:
     file: images/cam0_0005.jpg
-  rot_deg: 0.02616778442531968
-  trans_mm: 0.7011010783985788
-  reproj_rms_px: 1.2814908502415883
-  repeat_mm: 0.7207670880663641
-  held_out_rot_deg: 0.029524085950102936
-  held_out_trans_mm: 0.7943665179485405
-  held_out_reproj_rms_px: 1.4576101765860892
-  held_out_z: 0.9937372379555225
+  rot_deg: 0.026168198616593318
+  trans_mm: 0.7011166374457671
+  reproj_rms_px: 1.2815263327241366
+  repeat_mm: 0.7207808213769068
+  held_out_rot_deg: 0.0295247644479174
+  held_out_trans_mm: 0.7943887538294114
+  held_out_reproj_rms_px: 1.4576592924259457
+  held_out_z: 0.9937674438717499
 - index: 6
   source:
     file: images/cam0_0006.jpg
-  rot_deg: 0.013651773527460229
-  trans_mm: 0.26474743159266606
-  reproj_rms_px: 0.3181588593987656
-  repeat_mm: 0.28270205694280687
-  held_out_rot_deg: 0.014511510698576457
-  held_out_trans_mm: 0.3233650971901581
-  held_out_reproj_rms_px: 0.4185199423536859
-  held_out_z: -0.6744907594765953
+  rot_deg: 0.013652476090503273
+  trans_mm: 0.2647555831224759
+  reproj_rms_px: 0.31819528388510643
+  repeat_mm: 0.2827111730699893
+  held_out_rot_deg: 0.014512267074515363
+  held_out_trans_mm: 0.3233652097822413
+  held_out_reproj_rms_px: 0.4185430969838908
+  held_out_z: -0.6744907594765952
 - index: 7
   source:
     file: images/cam0_0007.jpg
-  rot_deg: 0.03427504043660578
-  trans_mm: 0.23794863850189304
-  reproj_rms_px: 0.21433139767070816
-  repeat_mm: 0.1501071008832804
-  held_out_rot_deg: 0.039088247880020445
-  held_out_trans_mm: 0.26158082208903327
-  held_out_reproj_rms_px: 0.22375299151237682
+  rot_deg: 0.03427665642314863
+  trans_mm: 0.2379553386505417
+  reproj_rms_px: 0.21433557055691194
+  repeat_mm: 0.15011427534118857
+  held_out_rot_deg: 0.03908977191102149
+  held_out_trans_mm: 0.2615892862182448
+  held_out_reproj_rms_px: 0.2237599528495144
   held_out_z: 0.6744907594765952
 - index: 8
   source:
     file: images/cam0_0008.jpg
-  rot_deg: 0.01693137146462854
-  trans_mm: 0.5425362073202786
-  reproj_rms_px: 0.8413720097981168
-  repeat_mm: 0.5197674972695173
-  held_out_rot_deg: 0.02003295643308637
-  held_out_trans_mm: 0.6232260782614967
-  held_out_reproj_rms_px: 0.95408529660298
-  held_out_z: 0.5361336882549221
+  rot_deg: 0.016931890528093012
+  trans_mm: 0.542537157215665
+  reproj_rms_px: 0.8413981433199331
+  repeat_mm: 0.5197595075282826
+  held_out_rot_deg: 0.02003399113585723
+  held_out_trans_mm: 0.623228261099405
+  held_out_reproj_rms_px: 0.9541214900833694
+  held_out_z: 0.5361289409684616
 - index: 9
   source:
     file: images/cam0_0009.jpg
-  rot_deg: 0.02790127596444434
-  trans_mm: 0.42246133220033755
-  reproj_rms_px: 0.7467513338181139
-  repeat_mm: 0.46512668548733577
-  held_out_rot_deg: 0.031151307894719184
-  held_out_trans_mm: 0.4632607869035867
-  held_out_reproj_rms_px: 0.8024261415121474
-  held_out_z: 0.18516886044897643
+  rot_deg: 0.027902956212811313
+  trans_mm: 0.4224525103032913
+  reproj_rms_px: 0.7467493573194272
+  repeat_mm: 0.46511688422175235
+  held_out_rot_deg: 0.031152084390676973
+  held_out_trans_mm: 0.4632473963098192
+  held_out_reproj_rms_px: 0.8024243104103637
+  held_out_z: 0.18521844178016572
 - index: 10
   source:
     file: images/cam0_0010.jpg
-  rot_deg: 0.027459706023906644
-  trans_mm: 0.434585428207007
-  reproj_rms_px: 0.5576511746887255
-  repeat_mm: 0.36449258330549766
-  held_out_rot_deg: 0.029806531921842804
-  held_out_trans_mm: 0.4702124423407845
-  held_out_reproj_rms_px: 0.5973244057582879
-  held_out_z: 0.08554061336848977
+  rot_deg: 0.02746068875434795
+  trans_mm: 0.43458642484394233
+  reproj_rms_px: 0.5576603539171109
+  repeat_mm: 0.36448715165697293
+  held_out_rot_deg: 0.029807525731003433
+  held_out_trans_mm: 0.4702145386757026
+  held_out_reproj_rms_px: 0.5973375093498718
+  held_out_z: 0.08560608777492847
 - index: 11
   source:
     file: images/cam0_0011.jpg
-  rot_deg: 0.052395300218591026
-  trans_mm: 0.6241142948049038
-  reproj_rms_px: 0.7470277363828806
-  repeat_mm: 0.5879975840145901
-  held_out_rot_deg: 0.06474172096245309
-  held_out_trans_mm: 0.7631950421135685
-  held_out_reproj_rms_px: 0.8534075165494731
-  held_out_z: 1.9989055077485038
+  rot_deg: 0.05239111260674507
+  trans_mm: 0.624112986506512
+  reproj_rms_px: 0.7470419705342896
+  repeat_mm: 0.5879952739034037
+  held_out_rot_deg: 0.0647357717560819
+  held_out_trans_mm: 0.7631975875984331
+  held_out_reproj_rms_px: 0.853433643892383
+  held_out_z: 1.9984319428714508
 - index: 12
   source:
     file: images/cam0_0012.jpg
-  rot_deg: 0.009937714740873906
-  trans_mm: 0.1648345262192125
-  reproj_rms_px: 0.31348318229267985
-  repeat_mm: 0.18321890943404148
-  held_out_rot_deg: 0.011233668676353586
-  held_out_trans_mm: 0.19508786230061134
-  held_out_reproj_rms_px: 0.3658277734917913
-  held_out_z: -1.558316386467867
+  rot_deg: 0.009933865602300106
+  trans_mm: 0.1648594151956478
+  reproj_rms_px: 0.3134993767193531
+  repeat_mm: 0.18323145878034722
+  held_out_rot_deg: 0.01122951038658826
+  held_out_trans_mm: 0.19512208810964854
+  held_out_reproj_rms_px: 0.3658527566200698
+  held_out_z: -1.5580123282757492
 - index: 13
   source:
     file: images/cam0_0013.jpg
-  rot_deg: 0.04891042690078262
-  trans_mm: 0.5929740594721453
-  reproj_rms_px: 0.9496328627985895
-  repeat_mm: 0.6503165626280452
-  held_out_rot_deg: 0.05260104383200441
-  held_out_trans_mm: 0.6478196104644262
-  held_out_reproj_rms_px: 1.0366676933458665
-  held_out_z: 1.3897026496081586
+  rot_deg: 0.048912503489616434
+  trans_mm: 0.5929723805352184
+  reproj_rms_px: 0.9496371654655937
+  repeat_mm: 0.6503268327212576
+  held_out_rot_deg: 0.05260281374768581
+  held_out_trans_mm: 0.6478157702083129
+  held_out_reproj_rms_px: 1.0366699558001868
+  held_out_z: 1.3896175398507582
 - index: 14
   source:
     file: images/cam0_0014.jpg
-  rot_deg: 0.026638304360861117
-  trans_mm: 0.5011317667705046
-  reproj_rms_px: 0.7105645083905638
-  repeat_mm: 0.4883412280998916
-  held_out_rot_deg: 0.028775352138685407
-  held_out_trans_mm: 0.5682892805658158
-  held_out_reproj_rms_px: 0.7702894188297759
-  held_out_z: 0.33050488784455806
+  rot_deg: 0.026638897140931296
+  trans_mm: 0.501120673767012
+  reproj_rms_px: 0.7105528423123809
+  repeat_mm: 0.4883447096330532
+  held_out_rot_deg: 0.02877502399510308
+  held_out_trans_mm: 0.5682871488200909
+  held_out_reproj_rms_px: 0.7702727925905727
+  held_out_z: 0.33048135290190483
 cross_validation:
   method: leave-one-out
   requested: auto
@@ -208,77 +208,77 @@ cross_validation:
     method: linearised
     reason: one Gauss-Newton step of the refinement from the full solution, robot corrections eliminated
       (--refit exact re-solves)
-  held_out_rot_rms_deg: 0.03344090435403232
-  held_out_trans_rms_mm: 0.5014058454108667
+  held_out_rot_rms_deg: 0.03344088857426573
+  held_out_trans_rms_mm: 0.5014117833028899
   fold_deviation:
     transform: flange_T_cam
-    rot_rms_deg: 0.005633038334359827
-    rot_max_deg: 0.016085197569271306
-    trans_rms_mm: 0.07224716049320015
-    trans_max_mm: 0.1242816414138475
+    rot_rms_deg: 0.0056331041703105164
+    rot_max_deg: 0.016083979175157147
+    trans_rms_mm: 0.07225236012762973
+    trans_max_mm: 0.12429613749699277
   outlier_z: 3.0
   flagged: []
   folds:
   - fold: 0
     held_out: [0]
-    train_rot_rms_deg: 0.030088677241081614
-    train_trans_rms_mm: 0.4338484023486577
+    train_rot_rms_deg: 0.030089284846351885
+    train_trans_rms_mm: 0.4338528951441895
   - fold: 1
     held_out: [1]
-    train_rot_rms_deg: 0.0303143236902092
-    train_trans_rms_mm: 0.4402309680549263
+    train_rot_rms_deg: 0.03031470623051134
+    train_trans_rms_mm: 0.4402332014518094
   - fold: 2
     held_out: [2]
-    train_rot_rms_deg: 0.030300167878214632
-    train_trans_rms_mm: 0.4519456433189064
+    train_rot_rms_deg: 0.03030071991968596
+    train_trans_rms_mm: 0.4519501126325086
   - fold: 3
     held_out: [3]
-    train_rot_rms_deg: 0.029951682826951518
-    train_trans_rms_mm: 0.45516127238861254
+    train_rot_rms_deg: 0.02995226127333871
+    train_trans_rms_mm: 0.4551658096259907
   - fold: 4
     held_out: [4]
-    train_rot_rms_deg: 0.02857738439195823
-    train_trans_rms_mm: 0.45211229698333144
+    train_rot_rms_deg: 0.028577776551975277
+    train_trans_rms_mm: 0.4521164518387358
   - fold: 5
     held_out: [5]
-    train_rot_rms_deg: 0.029690610465201755
-    train_trans_rms_mm: 0.4143695559870572
+    train_rot_rms_deg: 0.029690996254100134
+    train_trans_rms_mm: 0.41437317593394335
   - fold: 6
     held_out: [6]
-    train_rot_rms_deg: 0.030339915180665138
-    train_trans_rms_mm: 0.449530868840202
+    train_rot_rms_deg: 0.030340415558197824
+    train_trans_rms_mm: 0.4495348054285334
   - fold: 7
     held_out: [7]
-    train_rot_rms_deg: 0.029047494442427012
-    train_trans_rms_mm: 0.4550834662083005
+    train_rot_rms_deg: 0.02904807470843407
+    train_trans_rms_mm: 0.45508774123679874
   - fold: 8
     held_out: [8]
-    train_rot_rms_deg: 0.03016906981484746
-    train_trans_rms_mm: 0.42538687723908564
+    train_rot_rms_deg: 0.030169479093479123
+    train_trans_rms_mm: 0.42539006967559845
   - fold: 9
     held_out: [9]
-    train_rot_rms_deg: 0.029345242849913956
-    train_trans_rms_mm: 0.43873041746453734
+    train_rot_rms_deg: 0.02934552328674832
+    train_trans_rms_mm: 0.4387332665482872
   - fold: 10
     held_out: [10]
-    train_rot_rms_deg: 0.029467544098531
-    train_trans_rms_mm: 0.43978814548221834
+    train_rot_rms_deg: 0.0294680127156309
+    train_trans_rms_mm: 0.43979204111285075
   - fold: 11
     held_out: [11]
-    train_rot_rms_deg: 0.025320155644774186
-    train_trans_rms_mm: 0.41165227403342947
+    train_rot_rms_deg: 0.025321263059119737
+    train_trans_rms_mm: 0.4116562078147617
   - fold: 12
     held_out: [12]
-    train_rot_rms_deg: 0.03037605321542318
-    train_trans_rms_mm: 0.4558603364600881
+    train_rot_rms_deg: 0.030376598523884774
+    train_trans_rms_mm: 0.45586508932129194
   - fold: 13
     held_out: [13]
-    train_rot_rms_deg: 0.027638188403294614
-    train_trans_rms_mm: 0.4276562061211295
+    train_rot_rms_deg: 0.027638615074498527
+    train_trans_rms_mm: 0.4276613988442507
   - fold: 14
     held_out: [14]
-    train_rot_rms_deg: 0.029652332549649732
-    train_trans_rms_mm: 0.4377039049814865
+    train_rot_rms_deg: 0.029652561868328212
+    train_trans_rms_mm: 0.437709381850933
 convergence:
   order: the first n poses of a random order (seed 0); loop residuals over all 15 poses
   resolved_with:
@@ -290,105 +290,105 @@ convergence:
       (--refit exact re-solves)
   rows:
   - n_poses: 3
-    loop_rot_rms_deg: 0.0728877951789907
-    loop_trans_rms_mm: 0.6417103699909482
+    loop_rot_rms_deg: 0.0728906347019882
+    loop_trans_rms_mm: 0.6417532898755504
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.17340247705016112
-        trans_mm: 1.6529174997961684
+        rot_deg: 0.17340783996464157
+        trans_mm: 1.6531268281516605
       base_T_target:
-        rot_deg: 0.1598041706449794
-        trans_mm: 1.0431549471357207
+        rot_deg: 0.1598079646764926
+        trans_mm: 1.0433758612660655
   - n_poses: 4
-    loop_rot_rms_deg: 0.04203956037676563
-    loop_trans_rms_mm: 0.559698584802138
+    loop_rot_rms_deg: 0.04203816596143917
+    loop_trans_rms_mm: 0.5596872148558758
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.051073560070477184
-        trans_mm: 0.12769029035663446
+        rot_deg: 0.051063358083401275
+        trans_mm: 0.1276120307423521
       base_T_target:
-        rot_deg: 0.046239901050619224
-        trans_mm: 0.4187593491867621
+        rot_deg: 0.04622819197940986
+        trans_mm: 0.4187048859702572
   - n_poses: 5
-    loop_rot_rms_deg: 0.0408500207778769
-    loop_trans_rms_mm: 0.5713012586493593
+    loop_rot_rms_deg: 0.04085115364605724
+    loop_trans_rms_mm: 0.5713015432406123
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.04343179361289798
-        trans_mm: 0.34844222692093774
+        rot_deg: 0.04343649179255868
+        trans_mm: 0.3484033239363888
       base_T_target:
-        rot_deg: 0.04471424592717907
-        trans_mm: 0.3340395989391715
+        rot_deg: 0.04471618069912007
+        trans_mm: 0.3340045939103178
   - n_poses: 6
-    loop_rot_rms_deg: 0.036218399162446624
-    loop_trans_rms_mm: 0.5024326709571644
+    loop_rot_rms_deg: 0.03621980629171691
+    loop_trans_rms_mm: 0.5024309866086532
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.04169249174330705
-        trans_mm: 0.431666575784601
+        rot_deg: 0.0416982420097598
+        trans_mm: 0.43168558711242067
       base_T_target:
-        rot_deg: 0.05165493981840677
-        trans_mm: 0.33557390242687385
+        rot_deg: 0.051660188872175127
+        trans_mm: 0.3355449948664153
   - n_poses: 7
-    loop_rot_rms_deg: 0.03305896988670683
-    loop_trans_rms_mm: 0.4789486423664928
+    loop_rot_rms_deg: 0.03305933924372588
+    loop_trans_rms_mm: 0.47894997634451375
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.018005811903873722
-        trans_mm: 0.2099170021312381
+        rot_deg: 0.018006553460055027
+        trans_mm: 0.20992861116978695
       base_T_target:
-        rot_deg: 0.035327740714724755
-        trans_mm: 0.2587866380026842
+        rot_deg: 0.03532886463578706
+        trans_mm: 0.25877134743549357
   - n_poses: 8
-    loop_rot_rms_deg: 0.032284557783786305
-    loop_trans_rms_mm: 0.4745794934081713
+    loop_rot_rms_deg: 0.032284811528775804
+    loop_trans_rms_mm: 0.4745798256081497
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.013742680978842436
-        trans_mm: 0.18367801442588869
+        rot_deg: 0.013735747833818101
+        trans_mm: 0.1837543475000115
       base_T_target:
-        rot_deg: 0.029071816541707506
-        trans_mm: 0.39333410249790424
+        rot_deg: 0.029065341431062142
+        trans_mm: 0.39327559732012274
   - n_poses: 10
-    loop_rot_rms_deg: 0.030649706105632144
-    loop_trans_rms_mm: 0.46560987288303335
+    loop_rot_rms_deg: 0.03065024310695483
+    loop_trans_rms_mm: 0.4656053837702645
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.013073945291565144
-        trans_mm: 0.2783218510171611
+        rot_deg: 0.01306815078419584
+        trans_mm: 0.2783123371601346
       base_T_target:
-        rot_deg: 0.0239306810567953
-        trans_mm: 0.5097420905600237
+        rot_deg: 0.02392502759920157
+        trans_mm: 0.5096805180067417
   - n_poses: 11
-    loop_rot_rms_deg: 0.03034874690732032
-    loop_trans_rms_mm: 0.4456157107691178
+    loop_rot_rms_deg: 0.030349050408698362
+    loop_trans_rms_mm: 0.4456143777018227
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.012469817027806964
-        trans_mm: 0.19756067185602214
+        rot_deg: 0.012466110023137345
+        trans_mm: 0.19752640625252949
       base_T_target:
-        rot_deg: 0.023047122262618513
-        trans_mm: 0.35857349583113385
+        rot_deg: 0.023042814236515073
+        trans_mm: 0.3585092921609368
   - n_poses: 13
-    loop_rot_rms_deg: 0.030073930136650683
-    loop_trans_rms_mm: 0.4432528709810659
+    loop_rot_rms_deg: 0.030074395732664214
+    loop_trans_rms_mm: 0.44325400791868147
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.013123945910676303
-        trans_mm: 0.13051836581898602
+        rot_deg: 0.013121120458873864
+        trans_mm: 0.13047664245843946
       base_T_target:
-        rot_deg: 0.02165445281175364
-        trans_mm: 0.22074301810600924
+        rot_deg: 0.02164853874644126
+        trans_mm: 0.2206663358252552
   - n_poses: 15
-    loop_rot_rms_deg: 0.0295205392615394
-    loop_trans_rms_mm: 0.4415946000074676
+    loop_rot_rms_deg: 0.02952099585234406
+    loop_trans_rms_mm: 0.4415988220305123
     error_vs_truth:
       flange_T_cam:
-        rot_deg: 0.012566306824335807
-        trans_mm: 0.2540456650217968
+        rot_deg: 0.012561370478679614
+        trans_mm: 0.2540368471879039
       base_T_target:
-        rot_deg: 0.022381981143878963
-        trans_mm: 0.2490337635283065
+        rot_deg: 0.022373930312132747
+        trans_mm: 0.24899454792351627
 comparison:
 - solver: kronecker
   refine: false
@@ -408,17 +408,17 @@ comparison:
 - solver: kronecker
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.02952054739711168
-  loop_trans_rms_mm: 0.44159509450378615
-  reproj_rms_px: 0.6680333049179347
-  repeat_positioning_mm: 0.43603075501521305
+  loop_rot_rms_deg: 0.029521020489815992
+  loop_trans_rms_mm: 0.44159894902772406
+  reproj_rms_px: 0.6680454679526595
+  repeat_positioning_mm: 0.4360340509613876
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.01256642368152368
-      trans_mm: 0.25405485313716936
+      rot_deg: 0.01256105762778388
+      trans_mm: 0.2540378367259764
     base_T_target:
-      rot_deg: 0.022381879510354242
-      trans_mm: 0.24903218141635297
+      rot_deg: 0.02237350967935458
+      trans_mm: 0.2489974386991389
   raw_orthogonality: 0.0016575723679975241
 - solver: tsai
   refine: false
@@ -437,17 +437,17 @@ comparison:
 - solver: tsai
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520547377839247
-  loop_trans_rms_mm: 0.44159509430587274
-  reproj_rms_px: 0.6680333043409338
-  repeat_positioning_mm: 0.43603075484273457
+  loop_rot_rms_deg: 0.02952102048757904
+  loop_trans_rms_mm: 0.4415989488940254
+  reproj_rms_px: 0.6680454675154933
+  repeat_positioning_mm: 0.4360340508828098
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566423941953779
-      trans_mm: 0.2540548538676067
+      rot_deg: 0.012561057685070773
+      trans_mm: 0.25403783683728076
     base_T_target:
-      rot_deg: 0.022381879861300663
-      trans_mm: 0.24903218262977983
+      rot_deg: 0.02237350972033942
+      trans_mm: 0.24899744062603196
 - solver: park
   refine: false
   status: ok
@@ -465,17 +465,17 @@ comparison:
 - solver: park
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520547380046752
-  loop_trans_rms_mm: 0.4415950943275979
-  reproj_rms_px: 0.6680333044037923
-  repeat_positioning_mm: 0.4360307548617524
+  loop_rot_rms_deg: 0.029521020487804018
+  loop_trans_rms_mm: 0.4415989488941865
+  reproj_rms_px: 0.6680454675084824
+  repeat_positioning_mm: 0.4360340508810777
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566423912032498
-      trans_mm: 0.25405485377014575
+      rot_deg: 0.012561057676098676
+      trans_mm: 0.25403783656030404
     base_T_target:
-      rot_deg: 0.022381879820973654
-      trans_mm: 0.24903218249357717
+      rot_deg: 0.022373509714645322
+      trans_mm: 0.2489974404568627
 - solver: horaud
   refine: false
   status: ok
@@ -493,17 +493,17 @@ comparison:
 - solver: horaud
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520547379115848
-  loop_trans_rms_mm: 0.44159509431859423
-  reproj_rms_px: 0.6680333043776997
-  repeat_positioning_mm: 0.4360307548537321
+  loop_rot_rms_deg: 0.029521020487686025
+  loop_trans_rms_mm: 0.4415989488947198
+  reproj_rms_px: 0.6680454675114429
+  repeat_positioning_mm: 0.4360340508809439
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566423924435676
-      trans_mm: 0.25405485380713544
+      rot_deg: 0.01256105767776738
+      trans_mm: 0.2540378365806912
     base_T_target:
-      rot_deg: 0.02238187983777113
-      trans_mm: 0.24903218254783957
+      rot_deg: 0.022373509716799297
+      trans_mm: 0.2489974404457748
 - solver: andreff
   refine: false
   status: ok
@@ -522,17 +522,17 @@ comparison:
 - solver: andreff
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.02952054738571459
-  loop_trans_rms_mm: 0.44159509438069816
-  reproj_rms_px: 0.668033304553538
-  repeat_positioning_mm: 0.4360307549083281
+  loop_rot_rms_deg: 0.029521020489830067
+  loop_trans_rms_mm: 0.441598948846581
+  reproj_rms_px: 0.6680454672617196
+  repeat_positioning_mm: 0.4360340508307381
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566423835351623
-      trans_mm: 0.254054853406957
+      rot_deg: 0.012561057617571512
+      trans_mm: 0.25403783298137567
     base_T_target:
-      rot_deg: 0.022381879717709868
-      trans_mm: 0.249032182081314
+      rot_deg: 0.022373509669920966
+      trans_mm: 0.24899743848130826
   raw_orthogonality: 0.0010240515890396046
 - solver: daniilidis
   refine: false
@@ -551,17 +551,17 @@ comparison:
 - solver: daniilidis
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.02952054735367249
-  loop_trans_rms_mm: 0.4415950939992943
-  reproj_rms_px: 0.6680333034085651
-  repeat_positioning_mm: 0.4360307545795315
+  loop_rot_rms_deg: 0.02952102048839883
+  loop_trans_rms_mm: 0.4415989476556637
+  reproj_rms_px: 0.6680454627984063
+  repeat_positioning_mm: 0.43603405000213424
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566424259642602
-      trans_mm: 0.2540548536280637
+      rot_deg: 0.012561057503458688
+      trans_mm: 0.254037812773387
     base_T_target:
-      rot_deg: 0.02238188029415282
-      trans_mm: 0.24903218408710912
+      rot_deg: 0.022373509601133972
+      trans_mm: 0.24899744212972866
 - solver: shah
   refine: false
   status: ok
@@ -579,17 +579,17 @@ comparison:
 - solver: shah
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.02952054735308445
-  loop_trans_rms_mm: 0.4415950940058818
-  reproj_rms_px: 0.6680333034368658
-  repeat_positioning_mm: 0.43603075458436424
+  loop_rot_rms_deg: 0.029521020487116002
+  loop_trans_rms_mm: 0.44159894787327303
+  reproj_rms_px: 0.6680454636620556
+  repeat_positioning_mm: 0.43603405016431424
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.01256642426937918
-      trans_mm: 0.25405485391441457
+      rot_deg: 0.01256105756174583
+      trans_mm: 0.25403781836787714
     base_T_target:
-      rot_deg: 0.02238188030585569
-      trans_mm: 0.24903218415343154
+      rot_deg: 0.022373509644290586
+      trans_mm: 0.2489974429090107
 - solver: li
   refine: false
   status: ok
@@ -607,17 +607,17 @@ comparison:
 - solver: li
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.02952054752310113
-  loop_trans_rms_mm: 0.4415950959041662
-  reproj_rms_px: 0.668033309092816
-  repeat_positioning_mm: 0.43603075624294196
+  loop_rot_rms_deg: 0.02952102048838948
+  loop_trans_rms_mm: 0.4415989517668879
+  reproj_rms_px: 0.6680454786375501
+  repeat_positioning_mm: 0.4360340530310775
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.012566422035619624
-      trans_mm: 0.25405485159920405
+      rot_deg: 0.012561058076154681
+      trans_mm: 0.25403790298503465
     base_T_target:
-      rot_deg: 0.022381877247823083
-      trans_mm: 0.24903217418149062
+      rot_deg: 0.022373509941448946
+      trans_mm: 0.24899744793555567
 - solver: sylvester
   refine: false
   status: ok
@@ -635,17 +635,17 @@ comparison:
 - solver: sylvester
   refine: true
   status: ok
-  loop_rot_rms_deg: 0.029520547400487512
-  loop_trans_rms_mm: 0.44159509453719653
-  reproj_rms_px: 0.6680333050144591
-  repeat_positioning_mm: 0.4360307550445859
+  loop_rot_rms_deg: 0.029521020490118358
+  loop_trans_rms_mm: 0.44159894903111774
+  reproj_rms_px: 0.6680454679583648
+  repeat_positioning_mm: 0.43603405096316394
   error_vs_truth:
     flange_T_cam:
-      rot_deg: 0.01256642363591775
-      trans_mm: 0.25405485299813135
+      rot_deg: 0.012561057619905645
+      trans_mm: 0.25403783657169976
     base_T_target:
-      rot_deg: 0.022381879449030903
-      trans_mm: 0.2490321812128029
+      rot_deg: 0.022373509673214442
+      trans_mm: 0.24899743858116996
 plots: [report_summary.png]
 provenance:
   tool: handeye 0.1.0
@@ -671,6 +671,6 @@ provenance:
     timing: false
     seed: 0
   inputs:
-    calibration.yaml: sha256:898fe10b05252107a2dcf34d32d2277d243e2ca10343dff2db4e66e2d364f5fc
+    calibration.yaml: sha256:49b9e25c52188f2704299ef4e5f16bb51c7393e7d6d4cf9737dbbc9bbb34c1e3
     ground_truth.yaml: sha256:3fa31e1d2244c6cd8da2b40d9583a901d1f2750efdbcd870a51966277e8512ea
     poses.yaml: sha256:c57940392fbae80b4974755197f4536498e317a3e7a5f0400a0930d0feaacd09
