@@ -55,24 +55,29 @@ np.savetxt(path, rows, delimiter=",", fmt="%.17g", header=",".join(CSV_QUAT_COLU
 """
 
 
+#: Runs one command and prints its wall time, CPU time and peak memory: a process of its own, so that the
+#: children's peak (``RUSAGE_CHILDREN`` is the largest of every child waited for) is that command's alone.
+TIMED = """
+import resource, subprocess, sys, time
+start = time.perf_counter()
+subprocess.run(sys.argv[1:], check=True)
+wall, r = time.perf_counter() - start, resource.getrusage(resource.RUSAGE_CHILDREN)
+print(f"{wall:.2f} {r.ru_utime + r.ru_stime:.2f} {r.ru_maxrss / 1024:.0f}")
+"""
+
+
 def bench_cli(n: int) -> None:
     """`handeye solve` on an n-pair CSV table, defaults: wall time, CPU time and peak memory of the child."""
-    import resource
     import tempfile
-    import time
     from pathlib import Path
 
     with tempfile.TemporaryDirectory() as tmp:
         table, out = Path(tmp) / "pairs.csv", Path(tmp) / "calib.yaml"
         subprocess.run([sys.executable, "-c", TABLE, str(n), str(table)], check=True)
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        start = time.perf_counter()
         cmd = [sys.executable, "-m", "handeye_cli", "solve", str(table), "-o", str(out)]
-        subprocess.run([*cmd, "--configuration", "eye_in_hand", "-q"], check=True)
-        wall = time.perf_counter() - start
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
-        print(f"| handeye solve, {n} pairs (CSV) | {wall:.1f} | {cpu:.1f} | {after.ru_maxrss / 1024:.0f} |")
+        timed = [sys.executable, "-c", TIMED, *cmd, "--configuration", "eye_in_hand", "-q"]
+        wall, cpu, peak_mb = subprocess.run(timed, check=True, capture_output=True, text=True).stdout.split()
+        print(f"| handeye solve, {n} pairs (CSV) | {wall} | {cpu} | {peak_mb} |")
 
 
 #: One BLAS thread, as the CLI sets it (handeye_cli/cli/app.py): threaded BLAS on these small problems is
@@ -96,7 +101,7 @@ def bench_large(sizes=(1_000, 10_000, 100_000), cli_sizes=(20, 100_000)) -> None
         print(out.stdout.strip())
     print()
     print("## the same end to end through the CLI (read, check conventions, solve, refine, write)\n")
-    print("| command | wall (s) | CPU (s) | peak memory of a child (MB) |\n|---|---|---|---|")
+    print("| command | wall (s) | CPU (s) | peak memory (MB) |\n|---|---|---|---|")
     for n in cli_sizes:
         bench_cli(n)
     print()

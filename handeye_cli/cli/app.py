@@ -84,6 +84,32 @@ def _register() -> None:
 _register()
 
 
+#: glibc's malloc for a one-shot process of large numpy arrays (``mallopt`` parameter, value): a fixed mmap
+#: threshold at its 32 MiB ceiling (the dynamic one moves each freed block back to fresh pages), freed
+#: memory kept for reuse (trim at 1 GiB), the heap grown 256 MiB at a time. A 100,000-pair solve: 0.5 s
+#: less system time (page faults), the same peak memory. ``MALLOC_*_`` set by the user wins.
+_MALLOPT = {"MALLOC_MMAP_THRESHOLD_": (-3, 32 << 20), "MALLOC_TRIM_THRESHOLD_": (-1, 1 << 30),
+            "MALLOC_TOP_PAD_": (-2, 256 << 20)}  # fmt: skip
+
+
+def _tune_malloc() -> None:
+    """:data:`_MALLOPT` through ``mallopt`` on Linux; nothing elsewhere or where libc has none."""
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return
+    for name, (param, value) in _MALLOPT.items():
+        if name not in os.environ:
+            mallopt(param, value)
+
+
 def main() -> None:
     """Console-script entry point."""
+    _tune_malloc()
     app()

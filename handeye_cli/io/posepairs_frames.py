@@ -29,7 +29,7 @@ def _poses_as_dicts(T: np.ndarray) -> tuple[list[dict], np.ndarray | None]:
 
     t_m, q_xyzw = np.array(T[:, :3, 3]), se3.quat_xyzw_from_matrix(T[:, :3, :3])
     t, q = t_m.tolist(), q_xyzw.tolist()
-    ok = np.all(np.isfinite(t_m)) and np.all(np.isfinite(q_xyzw))
+    ok = bool(np.all(np.isfinite(t_m)) and np.all(np.isfinite(q_xyzw)))
     ok = ok and not np.any(np.abs(np.linalg.norm(q_xyzw, axis=-1) - 1.0) > 1e-3)
     decoded = se3.make_T(se3.matrix_from_quat_xyzw(q_xyzw), t_m) if ok else None
     return [{"translation_m": a, "quat_xyzw": b} for a, b in zip(t, q, strict=True)], decoded

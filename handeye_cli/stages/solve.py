@@ -57,11 +57,12 @@ PoseArrays = PoseSet
 
 
 def pose_arrays(doc: dict, source: str) -> PoseSet:
-    """Robot poses and cam0 board poses of every frame that cam0 observed (InputError if none)."""
-    from handeye_cli.io.posepairs import gc_paused
+    """Robot poses and cam0 board poses of every frame that cam0 observed (InputError if none); of a table
+    just read, from the arrays its frames were built from (the same numbers: docs/large-sets.md#reading)."""
+    from handeye_cli.io.posepairs import gc_paused, pose_set_view
 
     with gc_paused():  # a large set's frames: no collection walking them while they are decoded
-        return PoseSet.from_doc(doc, source)
+        return pose_set_view(doc, source)
 
 
 #: The motion pairs of a large pose set, chosen once for the convention check and the solve.

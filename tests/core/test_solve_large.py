@@ -197,7 +197,7 @@ def test_one_pair_a_frame_takes_the_candidate_that_rotates_most(configuration):
 
 
 def test_the_batched_spd_inverse_is_numpys_and_falls_back_when_not_positive_definite():
-    from handeye_cli.core.solve.refine_model import _INVERSE_BLOCK, spd_inverse
+    from handeye_cli.core.solve.batched import _INVERSE_BLOCK, spd_inverse
 
     rng = np.random.default_rng(5)
     B = rng.normal(size=(_INVERSE_BLOCK + 37, 6, 9))  # two blocks, the second partial
@@ -215,44 +215,26 @@ def test_the_batched_spd_inverse_is_numpys_and_falls_back_when_not_positive_defi
     assert np.max(np.abs(inv[:-1] - ref[:-1]) / scale[:-1]) < 1e-10
 
 
-def _reference_jacobians(P, C_inv, configuration, X, Y):
-    """The Jacobians as products of 6 x 6 adjoints (the form refine_model.linearise is derived from)."""
-    from handeye_cli.core.solve import refine_model as M
-
-    E, e = M.residual_poses(C_inv, configuration, X, Y, P)
-    D = np.zeros((len(P), 6, 6))
-    D[:, :3, :3] = M._right_jacobian_inverse(e[:, :3])
-    D[:, 3:, 3:] = E[:, :3, :3]
-    Y_inv = se3.invert_T(Y)
-    if configuration == "eye_to_hand":
-        A_P = M._adjoint(se3.invert_T(P @ Y))
-        A_X, A_Y = -A_P, M._adjoint(Y_inv)
-    else:
-        A_Y = M._adjoint(Y_inv)
-        A_X, A_P = -M._adjoint(Y_inv @ P), -A_Y
-    tw = M._twist_of_perturbation
-    J = np.concatenate([D @ A_X @ tw(X[:3, 3]), D @ A_Y @ tw(Y[:3, 3])], -1)
-    return J, D @ (A_P @ tw(P[:, :3, 3]))
-
-
 @pytest.mark.parametrize("configuration", ["eye_in_hand", "eye_to_hand"])
-def test_the_blockwise_jacobians_are_the_adjoint_products(configuration):
+def test_the_jacobians_are_the_residuals_derivatives(configuration):
+    from handeye_cli.core.chain import perturb
     from handeye_cli.core.names import Configuration
     from handeye_cli.core.solve import refine_model as M
 
     P, C, X, Y = _noisy(200, seed=6)
     X = se3.make_T(X[:3, :3], X[:3, 3] + [0.01, -0.02, 0.03])  # away from the optimum: residuals of size
-    C_inv = se3.invert_T(C)
-    J, J_P = _reference_jacobians(P, C_inv, configuration, X, Y)
-    lin = M.linearise(P, C_inv, Configuration(configuration), X, Y, 6)
-    assert np.max(np.abs(lin.J - J)) < 1e-12 * np.max(np.abs(J))
-    assert np.max(np.abs(lin.J_P - J_P)) < 1e-12 * np.max(np.abs(J_P))
-    # and they are the derivatives: a small move of X changes the residual by J's first six columns
+    C_inv, cfg = se3.invert_T(C), Configuration(configuration)
+    lin = M.linearise(P, C_inv, cfg, X, Y, 6)
     d = np.array([1e-7, -2e-7, 1.5e-7, 1e-7, 2e-7, -1e-7])
-    from handeye_cli.core.chain import perturb
-
-    moved = M.residual_poses(C_inv, Configuration(configuration), perturb(X, d), Y, P)[1]
-    assert np.max(np.abs(moved - lin.e - lin.J[:, :, :6] @ d)) < 1e-11
+    moved = {
+        "X": M.residual_poses(C_inv, cfg, perturb(X, d), Y, P)[1] - lin.e,
+        "Y": M.residual_poses(C_inv, cfg, X, perturb(Y, d), P)[1] - lin.e,
+        "P": M.residual_poses(C_inv, cfg, X, Y, np.stack([perturb(T, d) for T in P]))[1] - lin.e,
+    }
+    predicted = {"X": lin.J[:, :, :6] @ d, "Y": lin.J[:, :, 6:] @ d, "P": lin.J_P @ d}
+    for key, change in moved.items():
+        assert np.max(np.abs(change)) > 1e-8  # the move is seen
+        assert np.max(np.abs(change - predicted[key])) < 1e-11, key  # to second order in the move
 
 
 @pytest.mark.parametrize(("cam_model", "dof", "robust"), [("camera_axes", 6, True), ("isotropic", 4, False)])
@@ -266,7 +248,12 @@ def test_the_factored_component_terms_are_the_dense_ones(cam_model, dof, robust)
     if dof == 4:  # the 4-DOF robot correction columns [d_x, d_y, d_z, yaw]
         lin = M.Linearised(e=lin.e, J=lin.J, J_P=lin.J_P[..., [3, 4, 5, 2]], height=None, height_grad=None)
     theta = R._given(False, cam_model, 0.05, 0.5, 0.02, 0.2)
-    Pw = M.spd_inverse(M.residual_covariance(lin, None, cam_model, dof, C[:, :3, :3], theta))
+    theta = {g: v * (1.5 if "roll" in g or "depth" in g else 1.0) for g, v in theta.items()}  # unequal axes
+    S = M.residual_covariance(lin, None, cam_model, dof, C[:, :3, :3], theta)
+    Q = M._components(lin, None, cam_model, dof, C[:, :3, :3])
+    assert np.allclose(S, R._covariance(Q, theta), rtol=1e-12, atol=1e-12 * np.abs(S).max())
+    assert np.max(np.abs(S - np.swapaxes(S, 1, 2))) < 1e-14 * np.abs(S).max()  # to round-off
+    Pw = M.spd_inverse(S)
     w = np.random.default_rng(8).uniform(0.2, 1.0, len(P)) if robust else np.ones(len(P))
     products = M.weighted_products(lin, Pw, w)
     N, _ = M.normal_equations(lin, Pw, w, products)

@@ -227,9 +227,11 @@ class _Solver:
         # the residuals at the current X and Y when the last step computed them (a pass over the poses fewer)
         at = self.at if self.at is not None and self.at[0] is self.X and self.at[1] is self.Y else None
         if near is not None and at is not None:
-            h, g = (None, None)
-            if self.dof == 4:
-                h, g = height_row(self.constraint, self.source or "", self.P, self.X, self.Y)
+            h, g = (
+                height_row(self.constraint, self.source or "", self.P, self.X, self.Y)
+                if self.dof == 4
+                else (None, None)
+            )
             return Linearised(e=at[2][1], J=near.J, J_P=near.J_P, height=h, height_grad=g)
         return linearise(
             self.P, self.C_inv, self.cfg, self.X, self.Y, self.dof, self.constraint, self.source,
@@ -238,18 +240,11 @@ class _Solver:
 
     def weigh(self, lin: Linearised) -> np.ndarray:
         """The residuals' inverse covariances at the current sigmas; sets the robust weights from them."""
-        S = residual_covariance(lin, self.cam_cov, self.cam_model, self.dof, self.cam_R, self.theta)
-        Pw = spd_inverse(S)
+        Pw = spd_inverse(
+            residual_covariance(lin, self.cam_cov, self.cam_model, self.dof, self.cam_R, self.theta)
+        )
         self.w, self.scale = robust_weights_of_norms(whitened_norms(lin.e, Pw), 6, self.loss, self.f_scale)
         return Pw
-
-    def terms(
-        self, lin: Linearised, Pw: np.ndarray, N_inv: np.ndarray, products: tuple[np.ndarray, np.ndarray]
-    ) -> dict[str, tuple[float, float, float]]:
-        """The variance components' ``(Omega, rows, r)`` at the current sigmas (:func:`update_components`)."""
-        return component_terms_factored(
-            lin, self.cam_cov, self.cam_model, self.dof, self.cam_R, self.theta, Pw, self.w, N_inv, products
-        )
 
     def step(self, lin: Linearised, Pw: np.ndarray, N: np.ndarray, b: np.ndarray, N_inv: np.ndarray) -> float:
         """One Levenberg-Marquardt step at fixed weights; returns the largest move over its sigma."""
@@ -408,7 +403,9 @@ def refine(
         N, b = _normal(lin, Pw, s.w, products)
         N_inv = np.linalg.pinv(N)
         if estimate_noise:  # the sigmas at the current X, Y; the step below uses the previous ones
-            terms = s.terms(lin, Pw, N_inv, products)
+            terms = component_terms_factored(
+                lin, cam_cov, cam_model, dof, s.cam_R, s.theta, Pw, s.w, N_inv, products
+            )
             s.theta, redundancy, estimated = update_components(
                 lin, None, s.theta, Pw, s.w, N_inv, given, floors, frozen, terms=terms
             )
@@ -448,12 +445,13 @@ def refine(
     # a large set that settled: the last iteration's Jacobians, 0.05 sigma away, with the residuals here
     lin = s.linearise(near=lin if not polish else None)
     Pw = s.weigh(lin)
-    N, _ = _normal(lin, Pw, s.w)
+    products = weighted_products(lin, Pw, s.w)
+    N, _ = _normal(lin, Pw, s.w, products)
     eig = np.linalg.eigvalsh(N)
     if not eig[0] > 1e-14 * eig[-1]:
         raise UnsolvableError("refine: the information of X and Y is singular (4-DOF: give the height)")
     cov_model = np.linalg.inv(N)
-    check, cov_data = data_covariance(lin, Pw, s.w, N, JACKKNIFE_BLOCKS, SANDWICH_MIN_POSES)
+    check, cov_data = data_covariance(lin, Pw, s.w, N, JACKKNIFE_BLOCKS, SANDWICH_MIN_POSES, products)
     factor = jackknife_factor(cov_model, cov_data)
     cov = max(factor, 1.0) * cov_model if covariance == "model_or_jackknife" else cov_model
     noise = None

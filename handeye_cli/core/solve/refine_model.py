@@ -17,6 +17,7 @@ import numpy as np
 from handeye_cli.core import se3
 from handeye_cli.core.chain import cam_T_target
 from handeye_cli.core.names import Configuration
+from handeye_cli.core.solve.batched import spd_inverse as spd_inverse  # re-exported
 from handeye_cli.core.solve.refine_shrink import SHRINK_PAIRS, shrink_camera_axes
 
 #: Smallest sigma taken from the data, as a fraction of the stated one (noise-free poses).
@@ -94,18 +95,6 @@ def residual_poses(
     return E, se3.log_se3(E)
 
 
-def _d_adjoint(
-    Jri: np.ndarray, R_E: np.ndarray, R: np.ndarray, t: np.ndarray, out: np.ndarray, sign: float
-) -> None:
-    """``out = sign diag(Jri, R_E) Ad_(R, t)`` (N, 6, 6) in 3 x 3 blocks: ``[[Jri R, 0], [R_E skew(t) R, R_E R]]``,
-    ``R_E skew(t) R = skew(R_E t) R_E R``; ``R``, ``t`` one transform or one per pose."""
-    RER = R_E @ R
-    out[:, :3, :3] = sign * (Jri @ R)
-    out[:, :3, 3:] = 0.0
-    out[:, 3:, 3:] = sign * RER
-    out[:, 3:, :3] = _skew(sign * (R_E @ t[..., None])[..., 0]) @ RER
-
-
 def linearise(
     P: np.ndarray,
     C_inv: np.ndarray,
@@ -126,18 +115,20 @@ def linearise(
     ``rotvec`` moves by the right Jacobian's inverse, ``t_E`` by ``R_E``.
     """
     E, e = E_e if E_e is not None else residual_poses(C_inv, configuration, X, Y, P)
-    # D = diag(Jr^-1(e_rot), R_E) times Ad_T tw(t) = Ad_(T (I, t)), formed block by block (_d_adjoint)
-    Jri, R_E = _right_jacobian_inverse(e[:, :3]), E[:, :3, :3]
+    D = np.zeros(E.shape[:-2] + (6, 6))
+    D[:, :3, :3] = _right_jacobian_inverse(e[:, :3])
+    D[:, 3:, 3:] = E[:, :3, :3]
     Y_inv = se3.invert_T(Y)
-    A = se3.invert_T(P @ Y) if configuration is Configuration.eye_to_hand else Y_inv @ P  # A_P or -A_X
-    J = np.empty(e.shape[:1] + (6, 12))
-    _d_adjoint(Jri, R_E, A[:, :3, :3], A[:, :3, 3] + A[:, :3, :3] @ X[:3, 3], J[:, :, :6], -1.0)
-    _d_adjoint(Jri, R_E, Y_inv[:3, :3], Y_inv[:3, 3] + Y_inv[:3, :3] @ Y[:3, 3], J[:, :, 6:], 1.0)
-    J_P = np.empty(e.shape[:1] + (6, 6))
     if configuration is Configuration.eye_to_hand:
-        _d_adjoint(Jri, R_E, A[:, :3, :3], A[:, :3, 3] + (A[:, :3, :3] @ P[:, :3, 3:])[..., 0], J_P, 1.0)
+        A_P = _adjoint(se3.invert_T(P @ Y))
+        A_X, A_Y = -A_P, _adjoint(Y_inv)
     else:
-        _d_adjoint(Jri, R_E, Y_inv[:3, :3], Y_inv[:3, 3] + P[:, :3, 3] @ Y_inv[:3, :3].T, J_P, -1.0)
+        A_Y = _adjoint(Y_inv)
+        A_X, A_P = -_adjoint(Y_inv @ P), -A_Y
+    J = np.concatenate(
+        [D @ A_X @ _twist_of_perturbation(X[:3, 3]), D @ A_Y @ _twist_of_perturbation(Y[:3, 3])], -1
+    )
+    J_P = D @ (A_P @ _twist_of_perturbation(P[:, :3, 3]))
     if dof == 4:
         J_P = J_P[..., [3, 4, 5, 2]]  # [d_x, d_y, d_z, yaw]
     h, g = height_row(constraint, source or "", P, X, Y) if dof == 4 else (None, None)
@@ -193,65 +184,25 @@ def residual_covariance(
     theta: dict[str, float],
 ) -> np.ndarray:
     """``S_i = sum_g theta_g^2 Q_g,i`` (:func:`_components`) formed directly, without a dense 6x6 per
-    component: one 3x3 product per camera block and one 6x6 product for the robot (N, 6, 6)."""
-    if cam_cov is not None:
-        S = theta["cam_scale"] ** 2 * cam_cov
-    else:
-        S = np.zeros((lin.e.shape[0], 6, 6))
-        for k in (0, 3):
-            d = sum(
-                (theta[g] ** 2 * np.asarray(axes, float) for g, j, axes in _CAM_GROUPS[cam_model] if j == k),
-                np.zeros(3),
-            )
-            S[:, k : k + 3, k : k + 3] = np.swapaxes(cam_R, 1, 2) @ (d[:, None] * cam_R)
+    component: a camera block ``R^T diag(d) R = d_0 I + sum_a (d_a - d_0) r_a r_a^T`` (``r_a`` the rows of
+    ``R``: one outer product for ``camera_axes``, none for ``isotropic``) and one 6x6 product for the robot
+    (N, 6, 6), symmetric to round-off (:func:`spd_inverse` reads its lower triangle)."""
     r, m = theta["robot_rad"] ** 2, theta["robot_m"] ** 2
     d_P = np.array([r, r, r, m, m, m] if dof == 6 else [m, m, m, r])
-    S = S + (lin.J_P * d_P) @ np.swapaxes(lin.J_P, 1, 2)
-    return np.asarray(0.5 * (S + np.swapaxes(S, 1, 2)))
-
-
-#: Poses inverted together by :func:`spd_inverse` (a block of 6 x 6 x 8,192 doubles stays in the cache).
-_INVERSE_BLOCK = 8192
-
-
-def spd_inverse(S: np.ndarray) -> np.ndarray:
-    """``inv(S_i)`` of a stack of symmetric positive-definite matrices (N, k, k), by Cholesky, elementwise over
-    the poses (three times faster than ``np.linalg.inv`` at k = 6, and symmetric); ``np.linalg.inv`` of the
-    stack when one is not positive definite."""
-    n = S.shape[0]
-    out = np.empty_like(S, dtype=float)
-    for start in range(0, n, _INVERSE_BLOCK):
-        A = np.ascontiguousarray(np.moveaxis(S[start : start + _INVERSE_BLOCK], 0, -1))  # (k, k, block)
-        inv = _cholesky_inverse(A)
-        if inv is None:
-            Pw = np.linalg.inv(S)
-            return np.asarray(0.5 * (Pw + np.swapaxes(Pw, 1, 2)))
-        out[start : start + _INVERSE_BLOCK] = np.moveaxis(inv, -1, 0)
-    return out
-
-
-def _cholesky_inverse(A: np.ndarray) -> np.ndarray | None:
-    """``inv(A)`` of (k, k, m) matrices laid out element by element: ``S = L L^T``, ``W = inv(L)``,
-    ``inv(S) = W^T W``; None when one is not positive definite."""
-    k = A.shape[0]
-    L: list[list[Any]] = [[None] * k for _ in range(k)]  # L[j][j] holds 1 / L_jj
-    for j in range(k):
-        d = A[j, j] - sum(L[j][m] * L[j][m] for m in range(j))
-        if not np.all(d > 0):
-            return None
-        L[j][j] = 1.0 / np.sqrt(d)
-        for i in range(j + 1, k):
-            L[i][j] = (A[i, j] - sum(L[i][m] * L[j][m] for m in range(j))) * L[j][j]
-    W: list[list[Any]] = [[None] * k for _ in range(k)]
-    for i in range(k):
-        W[i][i] = L[i][i]
-        for j in range(i):
-            W[i][j] = -L[i][i] * sum(L[i][m] * W[m][j] for m in range(j, i))
-    out = np.empty_like(A)
-    for i in range(k):
-        for j in range(i + 1):
-            out[i, j] = out[j, i] = sum(W[m][i] * W[m][j] for m in range(i, k))
-    return out
+    S = (lin.J_P * d_P) @ np.ascontiguousarray(np.swapaxes(lin.J_P, 1, 2))
+    if cam_cov is not None:
+        return np.asarray(S + theta["cam_scale"] ** 2 * cam_cov)
+    for k in (0, 3):
+        d = sum(
+            (theta[g] ** 2 * np.asarray(axes, float) for g, j, axes in _CAM_GROUPS[cam_model] if j == k),
+            np.zeros(3),
+        )
+        block = S[:, k : k + 3, k : k + 3]
+        block += d[0] * np.eye(3)
+        for a in (1, 2):
+            if d[a] != d[0]:
+                block += (d[a] - d[0]) * (cam_R[:, a, :, None] * cam_R[:, a, None, :])
+    return np.asarray(S)
 
 
 def whitened_norms(e: np.ndarray, Pw: np.ndarray) -> np.ndarray:
@@ -395,8 +346,14 @@ def jackknife_factor(cov_model: np.ndarray, cov_jackknife: np.ndarray) -> float:
     return float(np.trace(np.linalg.solve(cov_model, cov_jackknife)) / cov_model.shape[0])
 
 
-def data_covariance(
-    lin: Linearised, Pw: np.ndarray, w: np.ndarray, N: np.ndarray, blocks: int, sandwich_min_poses: int
+def data_covariance(  # noqa: PLR0913 (the fit's state and the two estimators' settings)
+    lin: Linearised,
+    Pw: np.ndarray,
+    w: np.ndarray,
+    N: np.ndarray,
+    blocks: int,
+    sandwich_min_poses: int,
+    products: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[str, np.ndarray]:
     """The covariance of X and Y from the data's own scatter, and which estimator formed it.
 
@@ -405,11 +362,16 @@ def data_covariance(
     (docs/large-sets.md#the-reported-covariance).
     """
     groups = jackknife_blocks(lin.e.shape[0], blocks)
-    Nb, gb = block_scores(lin, Pw, w, groups)
     if lin.e.shape[0] <= sandwich_min_poses:
+        Nb, gb = block_scores(lin, Pw, w, groups)
         return "jackknife", jackknife_spread(
             np.stack([np.linalg.pinv(N - Nb[k]) @ gb[k] for k in range(len(groups))])
         )
+    # the sandwich needs only the blocks' scores: sums of the caller's w P J against e, block by block
+    PJ = (products or weighted_products(lin, Pw, w))[1]
+    gb = np.stack(
+        [PJ[b[0] : b[-1] + 1].reshape(-1, 12).T @ lin.e[b[0] : b[-1] + 1].reshape(-1) for b in groups]
+    )
     return "sandwich", _sandwich(N, gb)
 
 
