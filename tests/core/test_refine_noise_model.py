@@ -126,8 +126,10 @@ def _realistic(scenario: str, n: int, seeds: int) -> np.ndarray:
 @pytest.mark.parametrize("scenario", ["eih_arm6_stereo", "e2h_parallel4"])
 def test_the_realistic_bound_matches_its_simulation_fast(scenario):
     """6 simulated sessions of 20 poses (0.3 px corners through PnP): the default with the pose set's PnP
-    covariances is at the bound of those covariances, per seed (the bench's 6-DOF bound was once taken
-    with a 4-DOF robot and the 4-DOF one with the height given exactly: 1.1-1.3x and 0.5-0.7x)."""
+    covariances is near the bound of those covariances, per seed. Six seeds scatter the statistic by about
+    +-0.17, so this catches a gross mismatch (a bound off by 1.5x or more) only; the bench's former errors
+    (a 6-DOF bound taken with a 4-DOF robot, 1.1-1.3x; the 4-DOF height given exactly, 0.5-0.7x) are held
+    by the 30-seed slow test below, within 0.8-1.2."""
     eff = np.sqrt(_realistic(scenario, 20, 6).mean(0))
     assert np.all((0.6 < eff) & (eff < 1.5)), eff
 
