@@ -163,7 +163,7 @@ def run(poses: PoseSet, *, options: SolveOptions, provenance: dict) -> Calibrati
             vc["sigma_given_by"] = constraint_source["sigma_m"]
         out["vertical_correction"] = vc
     # the corner bundle's per-frame entries stay complete: `evaluate` reads their robust weights
-    corner_bundle = refinement is not None and not isinstance(refinement["robot_corrections"], np.ndarray)
+    corner_bundle = refinement is not None and with_corners
     pick = None if corner_bundle else listed_poses(rot_deg, trans_mm)
     out["residuals"] = _residual_entries(doc, arrays.indices, rot_deg, trans_mm, pick)
     out["observability"] = _observability(diag, result.dof)
